@@ -1,0 +1,29 @@
+# One-command entry points.  Every target sets up on first use (tools/setup.sh
+# is idempotent: a second run with nothing changed takes seconds).
+SHELL := /bin/bash
+ENV := source tools/env.sh >/dev/null &&
+PYTEST_ARGS ?=
+
+.PHONY: setup test demo bench lock clean
+
+setup:
+	@tools/setup.sh
+
+test: setup
+	@$(ENV) python -m pytest $(PYTEST_ARGS)
+
+demo: setup
+	@$(ENV) python tools/demo.py
+
+bench: setup
+	@$(ENV) python tools/bench.py
+
+# Re-resolve tools/requirements.in into the pinned lock (needs network).
+lock:
+	@rm -rf /tmp/tvc-lock-venv && python3 -m venv /tmp/tvc-lock-venv && \
+	  /tmp/tvc-lock-venv/bin/pip install -q -r tools/requirements.in && \
+	  /tmp/tvc-lock-venv/bin/pip freeze | python3 tools/freeze_lock.py > tools/requirements.lock && \
+	  echo "tools/requirements.lock updated"
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log .venv/.tvc-stamps/build

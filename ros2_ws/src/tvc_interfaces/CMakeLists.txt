@@ -1,0 +1,21 @@
+cmake_minimum_required(VERSION 3.8)
+project(tvc_interfaces)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/AttitudeSetpoint.msg"
+  "msg/Attitude.msg"
+  "msg/SpoolProfile.msg"
+  "msg/ValveDemand.msg"
+  "msg/ValveCommand.msg"
+  "msg/ActuatorState.msg"
+  "msg/GroundTruth.msg"
+  DEPENDENCIES std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

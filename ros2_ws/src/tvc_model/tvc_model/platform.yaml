@@ -1,0 +1,102 @@
+# The TVC platform: the one source of truth for every package.
+# SI units throughout (m, kg, kg m^2, s, rad, Pa, N).  Values from the thesis
+# (Table 1, sec. 4.2, 5.3, 6.4, app. B) unless marked "chosen", in which case
+# the comment gives the reasoning.  Loaded by tvc_model.params.load_platform,
+# which rejects unknown keys, missing keys and out-of-range values.
+
+geometry:
+  # Position vectors from the joint centre O (Table 1).
+  r_c31_s: [-0.065, 0.0, 0.2079]     # HA1 ball joint, table frame S
+  r_c21_f: [-0.135, 0.0, -0.030]     # HA1 base universal joint, base frame F
+  r_c32_s: [0.0, -0.065, 0.2079]     # HA2 ball joint, table frame S
+  r_c22_f: [0.0, -0.135, -0.030]     # HA2 base universal joint, base frame F
+  table_centre_height: 0.3543        # |O C| at rest, F r_C = [0, 0, 354.3 mm]
+  imu_lower_height: 0.192            # sec. 5.4.1
+  imu_upper_height: 0.302            # sec. 5.4.1
+  gravity: [0.0, 0.0, -9.81]         # F g (Table 1)
+
+platform:                            # moving table (Table 1)
+  com_height: 0.2600                 # l_P
+  mass: 4.52                         # m_P
+  inertia_transverse: 75.7e-3        # I_1P, about the CM
+  inertia_axial: 16.9e-3             # I_3P
+
+loads:                               # sec. 6.4; load1 is Table 1's load
+  none:  {com_height: 0.0,    mass: 0.0,   inertia_transverse: 0.0,      inertia_axial: 0.0}
+  load1: {com_height: 0.4211, mass: 17.32, inertia_transverse: 53.6e-3,  inertia_axial: 45.8e-3}
+  load2: {com_height: 0.4828, mass: 31.67, inertia_transverse: 234.5e-3, inertia_axial: 80.1e-3}
+
+actuator:                            # Belton APBS032D-Z01 (app. B)
+  bore: 0.032                        # embolus diameter
+  rod: 0.012
+  stroke: 0.100
+  # chosen: the thesis does not give the retracted length; the workspace of
+  # fig. 6.14 is centred on the vertical, so the vertical attitude is taken at
+  # mid-stroke: min length = neutral length - stroke * neutral_stroke_fraction.
+  neutral_stroke_fraction: 0.5
+  max_pressure: 30.0e+5               # seal limit, gauge
+
+valve:                               # PDHV drive (sec. 4.2, 5.2)
+  stroke: 0.25132741228718347        # 14.4 deg from null
+  max_velocity: 21.0                 # rad/s
+  max_acceleration: 1613.0           # rad/s^2
+  reversal_dwell: 0.0065             # s at rest before reversing ("inversion time")
+  step_angle: 1.2566370614359172e-3  # 0.072 deg: 1.8 deg motor at 1/25 micro-stepping
+  min_step_rate: 100.0               # Hz, valve controller
+  max_step_rate: 25000.0             # Hz
+  null_offset: -1.3962634015954637e-3  # -0.08 deg: null (theta_V = 0) from the geometric centre
+  output_full_scale: 200.0           # controller units at full stroke (200 = 14.4 deg)
+
+daq:
+  rate: 50.0                         # Hz, acquisition and control frequency (sec. 5.1)
+
+hydraulics:                          # ch. 4
+  supply_pressure: 15.0e+5            # gauge, constant (sec. 4.3)
+  tank_pressure: 0.0                 # gauge
+  atmospheric_pressure: 1.01325e+5    # absolute pressure of gauge 0
+  discharge_coefficient: 0.35        # every orifice, eq. 4.7
+  oil_density: 870.0                 # Castrol Hyspin AWS 32 at 15 C (data sheet 0.87 kg/l)
+  spool_diameter: 0.032              # rotary spool (sec. 4)
+  port_diameter: 0.0095              # connection holes (sec. 4)
+  # chosen: the rotary spool uncovers a circular port with its land edge; at
+  # the geometric centre each metering edge is underlapped by this arc angle,
+  # so the valve is "underlapped symmetric closed-centre" with a small
+  # centre flow (fig. 4.9 shows non-zero flow at null).
+  underlap: 1.0e-3                   # rad of spool at each metering edge
+  leakage_area: 2.0e-8               # m^2, radial-clearance leakage added to every orifice (never zero)
+  # compressible fluid model only
+  bulk_modulus: 1.0e+9                # Pa, effective (oil with some entrained air and hose compliance)
+  hose_volume: 2.0e-5                # m^3 per chamber line (about 1 m of 5 mm bore hose)
+  dead_volume: 5.0e-6                # m^3 per chamber at the stroke end
+  vapour_pressure: 2.0e+3             # Pa absolute, floor of the chamber pressure (no negative absolute pressure)
+
+friction:                            # Stribeck curve (sec. 4.1, fig. 4.4); chosen, see tvc_sim docs
+  coulomb: 40.0                      # N, kinetic
+  static: 60.0                       # N, breakaway
+  stribeck_velocity: 0.005           # m/s
+  viscous: 400.0                     # N s/m
+  smoothing_velocity: 2.0e-4         # m/s, tanh width that regularises the sign at zero speed
+
+sensors:
+  imu:                               # InvenSense MPU-6050 (sec. 5.3, data sheet)
+    accel_range: 19.6133             # m/s^2, +-2 g
+    gyro_range: 4.363323129985824    # rad/s, +-250 deg/s
+    bits: 16
+    accel_noise_density: 3.9e-3      # m/s^2/sqrt(Hz): 400 ug/sqrt(Hz)
+    gyro_noise_density: 8.7e-5       # rad/s/sqrt(Hz): 0.005 deg/s/sqrt(Hz)
+    bandwidth: 50.0                  # Hz, internal low-pass filter setting
+    accel_bias_sigma: 0.3            # m/s^2, per-run bias (data sheet zero-g offset +-50 mg after trim)
+    gyro_bias_sigma: 0.035           # rad/s, per-run bias (+-20 deg/s initial, trimmed)
+  encoder:                           # gimbal crosshead, Cytron B-106-23983
+    ppr: 500
+    quadrature: 4                    # counts per pulse period
+  pressure:                          # Sensata 100CP2-74, 62.5 psi/V
+    range: 1.7236893e+6               # Pa, 250 psi full scale
+    volts_at_zero: 0.5               # V
+    volts_per_pascal: 2.3206e-6      # V/Pa: 1/62.5 V/psi
+    adc_bits: 10
+    adc_reference: 5.0               # V
+  load_cell:                         # pancake load cell, 24-bit ADC (sec. 5.3)
+    range: 2500.0                    # N, design load
+    adc_bits: 24
+    noise: 0.5                       # N rms

@@ -1,0 +1,120 @@
+"""pytest fixtures for node-level tests.
+
+Each test gets its own rclpy :class:`~rclpy.context.Context` on a DDS domain
+chosen for it alone (derived from the process id and a counter, discovery
+restricted to localhost), so tests never see each other's traffic, nor that of
+other runs on the machine.  Use them from a package's ``test/conftest.py``::
+
+    from tvc_testing.fixtures import *  # noqa: F401,F403
+
+Fixtures
+--------
+ros_context
+    An initialised Context, shut down after the test.
+ros_domain
+    The domain id of that context; pass :func:`ros_env` to subprocesses.
+node_factory
+    ``node_factory(NodeClass_or_name, **kwargs)`` creates nodes in the test's
+    context and destroys them afterwards.
+executor
+    A SingleThreadedExecutor in the test's context.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import time
+from typing import Callable, Iterator
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+# Domain ids 0-101 map to unprivileged UDP ports on Linux (ROS 2 docs, "The
+# ROS_DOMAIN_ID"); 0 is the default everyone uses, so tests take 1-101.
+_DOMAIN_LO, _DOMAIN_HI = 1, 101
+_counter = itertools.count()
+
+
+def next_domain_id() -> int:
+    """A domain id for one test: spread by process id, stepped per test."""
+    span = _DOMAIN_HI - _DOMAIN_LO + 1
+    return _DOMAIN_LO + (os.getpid() * 7 + next(_counter)) % span
+
+
+def ros_env(domain_id: int, base: dict | None = None) -> dict:
+    """Environment for a subprocess that must join the test's domain only."""
+    env = dict(os.environ if base is None else base)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+@pytest.fixture
+def ros_domain() -> int:
+    return next_domain_id()
+
+
+@pytest.fixture
+def ros_context(ros_domain: int, monkeypatch: pytest.MonkeyPatch) -> Iterator[Context]:
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain)
+    try:
+        yield ctx
+    finally:
+        ctx.try_shutdown()
+
+
+@pytest.fixture
+def executor(ros_context: Context) -> Iterator[SingleThreadedExecutor]:
+    ex = SingleThreadedExecutor(context=ros_context)
+    try:
+        yield ex
+    finally:
+        ex.shutdown()
+
+
+@pytest.fixture
+def node_factory(ros_context: Context, executor: SingleThreadedExecutor) -> Iterator[Callable[..., Node]]:
+    created: list[Node] = []
+
+    def make(node: type[Node] | str, **kwargs) -> Node:
+        kwargs.setdefault('context', ros_context)
+        n = Node(node, **kwargs) if isinstance(node, str) else node(**kwargs)
+        executor.add_node(n)
+        created.append(n)
+        return n
+
+    try:
+        yield make
+    finally:
+        for n in reversed(created):
+            executor.remove_node(n)
+            n.destroy_node()
+
+
+def spin_until(executor: SingleThreadedExecutor, predicate: Callable[[], bool],
+               timeout: float = 5.0, step: float = 0.01) -> bool:
+    """Spin ``executor`` until ``predicate()`` holds or ``timeout`` (wall s) passes.
+
+    Returns whether the predicate held.
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        executor.spin_once(timeout_sec=step)
+    return predicate()
+
+
+def spin_for(executor: SingleThreadedExecutor, duration: float, step: float = 0.01) -> None:
+    """Spin ``executor`` for ``duration`` wall seconds."""
+    deadline = time.monotonic() + duration
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=step)
