@@ -80,6 +80,9 @@ needs_build() {
   # any source file or package directory changed since the last build
   [ -n "$(find "$WS/src" -newer "$STAMPS/build" -not -path '*/__pycache__*' -print -quit)" ]
 }
+# One build at a time: concurrent `make` invocations share ros2_ws/build.
+exec 9> "$VENV/.tvc-build.lock"
+flock 9
 if needs_build; then
   echo "setup: building the workspace with colcon"
   # shellcheck disable=SC1091
