@@ -14,6 +14,9 @@
   <exec_depend>tvc_daq_bridge</exec_depend>
   <exec_depend>tvc_bags</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

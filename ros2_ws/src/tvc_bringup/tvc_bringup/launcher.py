@@ -1,0 +1,222 @@
+"""Start the TVC graph without ros2cli or launch: one process per node.
+
+``ros2 run tvc_bringup graph sim joint:=gimbaled controller:=pi`` starts the
+same processes, with the same node names, parameters and remaps, as
+``ros2 launch tvc_bringup sim.launch.py joint:=gimbaled controller:=pi``:
+both are built from :mod:`tvc_bringup.graph`.  Output lines are prefixed with
+the node name, as launch does.  Ctrl-C (SIGINT) or SIGTERM stops every node:
+SIGINT first, SIGTERM after a grace period, SIGKILL last.  When a required
+node (the lock-step plant with a duration, the serial bridge) exits, the
+graph is shut down and its exit code returned.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from typing import Callable, Sequence
+
+from .ament import find_executable, share_directory
+from .graph import GraphOptions, NodeSpec, hardware_graph, simulation_graph
+
+GRACE_SIGINT = 5.0
+GRACE_SIGTERM = 3.0
+
+
+def parse_launch_arguments(pairs: Sequence[str]) -> GraphOptions:
+    """``name:=value`` pairs (launch syntax) into :class:`GraphOptions`.
+
+    ``node.param:=value`` overrides one node's parameter.
+    """
+    opts = GraphOptions()
+    fields = {f.name: f for f in dataclasses.fields(GraphOptions)}
+    for pair in pairs:
+        if ':=' not in pair:
+            raise ValueError(f'{pair!r}: expected name:=value')
+        key, text = pair.split(':=', 1)
+        if '.' in key:
+            node, param = key.split('.', 1)
+            opts.extra.setdefault(node, {})[param] = _parse_scalar(text)
+            continue
+        if key not in fields or key == 'extra':
+            raise ValueError(f'unknown launch argument {key!r} '
+                             f'(known: {", ".join(sorted(set(fields) - {"extra"}))})')
+        default = getattr(opts, key)
+        try:
+            value = _coerce(text, type(default))
+        except ValueError:
+            raise ValueError(f'{key}:={text}: expected {type(default).__name__}') from None
+        setattr(opts, key, value)
+    opts.validate()
+    return opts
+
+
+def _coerce(text: str, kind: type):
+    if kind is bool:
+        if text.lower() in ('true', '1', 'yes'):
+            return True
+        if text.lower() in ('false', '0', 'no'):
+            return False
+        raise ValueError(text)
+    return kind(text)
+
+
+def _parse_scalar(text: str):
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    if text.lower() in ('true', 'false'):
+        return text.lower() == 'true'
+    return text
+
+
+class Graph:
+    """Running processes of a graph.
+
+    Parameters
+    ----------
+    nodes : list of NodeSpec
+        What to start, in order.
+    namespace : str
+        Namespace applied to every node (``__ns``).
+    env : dict, optional
+        Environment of the children (default: this process's).
+    echo : callable, optional
+        Receives each output line, already prefixed with ``[name]``.
+    """
+
+    def __init__(self, nodes: list[NodeSpec], namespace: str, env: dict | None = None,
+                 echo: Callable[[str], None] | None = None):
+        self.nodes = nodes
+        self.namespace = namespace
+        self.env = dict(os.environ if env is None else env)
+        self.env.setdefault('PYTHONUNBUFFERED', '1')
+        self.echo = echo or (lambda line: print(line, flush=True))
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._threads: list[threading.Thread] = []
+
+    def command(self, spec: NodeSpec) -> list[str]:
+        """The command line of one node."""
+        return [str(find_executable(spec.package, spec.executable)), *spec.ros_arguments(self.namespace)]
+
+    def start(self, only: Sequence[str] | None = None) -> None:
+        """Start every node (or the ``only`` named ones)."""
+        for spec in self.nodes:
+            if only is not None and spec.name not in only:
+                continue
+            proc = subprocess.Popen(self.command(spec), env=self.env, stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                    start_new_session=True)
+            self.procs[spec.name] = proc
+            t = threading.Thread(target=self._pump, args=(spec.name, proc), daemon=True)
+            t.start()
+            self._threads.append(t)
+
+    def _pump(self, name: str, proc: subprocess.Popen) -> None:
+        for line in proc.stdout:
+            self.echo(f'[{name}] {line.rstrip()}')
+
+    def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
+        """Send ``sig`` to one node (fault-injection tests)."""
+        proc = self.procs[name]
+        if proc.poll() is None:
+            os.killpg(proc.pid, sig)
+        proc.wait()
+
+    def restart(self, name: str) -> None:
+        """Start a node again after it exited or was killed."""
+        if self.procs[name].poll() is None:
+            raise RuntimeError(f'{name} is still running')
+        self.start(only=[name])
+
+    def wait(self, timeout: float | None = None) -> int | None:
+        """Block until a required node exits; returns its exit code (None on timeout)."""
+        required = [n.name for n in self.nodes if n.required]
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            for name in required:
+                code = self.procs[name].poll()
+                if code is not None:
+                    return code
+            if not required and all(p.poll() is not None for p in self.procs.values()):
+                return 0
+            if deadline is not None and time.monotonic() > deadline:
+                return None
+            time.sleep(0.05)
+
+    def shutdown(self) -> None:
+        """SIGINT every node, then SIGTERM, then SIGKILL after grace periods."""
+        for sig, grace in ((signal.SIGINT, GRACE_SIGINT), (signal.SIGTERM, GRACE_SIGTERM),
+                           (signal.SIGKILL, 1.0)):
+            alive = [p for p in self.procs.values() if p.poll() is None]
+            if not alive:
+                break
+            for p in alive:
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + grace
+            while time.monotonic() < deadline and any(p.poll() is None for p in alive):
+                time.sleep(0.05)
+        for t in self._threads:
+            t.join(timeout=1.0)
+
+
+def build(kind: str, opts: GraphOptions) -> list[NodeSpec]:
+    """The node list of graph ``kind`` (``sim`` or ``hardware``)."""
+    if kind == 'sim':
+        return simulation_graph(opts, share_directory)
+    if kind == 'hardware':
+        return hardware_graph(opts, share_directory)
+    raise ValueError(f'unknown graph {kind!r}: expected sim or hardware')
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog='ros2 run tvc_bringup graph',
+        description='Start the TVC node graph (same nodes as the launch files), one process per node.')
+    parser.add_argument('kind', choices=('sim', 'hardware'))
+    parser.add_argument('arguments', nargs='*', metavar='name:=value',
+                        help='launch arguments: joint, load, trajectory, controller, attitude_source, '
+                             'mode, fluid, seed, duration, namespace, record, bag, port; '
+                             'node.param:=value overrides one parameter')
+    parser.add_argument('--print', action='store_true', help='print the command lines and exit')
+    args = parser.parse_args(argv)
+    try:
+        opts = parse_launch_arguments(args.arguments)
+        nodes = build(args.kind, opts)
+        graph = Graph(nodes, opts.namespace)
+        if args.print:
+            for spec in nodes:
+                print(' '.join(graph.command(spec)))
+            return 0
+    except (ValueError, LookupError) as exc:
+        print(f'graph: error: {exc}', file=sys.stderr)
+        return 2
+
+    stop = threading.Event()
+
+    def on_signal(signum, _frame):
+        stop.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    graph.start()
+    code = None
+    while not stop.is_set() and code is None:
+        code = graph.wait(timeout=0.2)
+    graph.shutdown()
+    return 0 if code is None else code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
