@@ -1,0 +1,83 @@
+"""The graph declaration and the launch-argument parser shared by launch files and the launcher."""
+
+import pytest
+
+from tvc_bringup.graph import GraphOptions, NodeSpec, hardware_graph, simulation_graph
+from tvc_bringup.launcher import parse_launch_arguments
+
+
+def fake_share(package):
+    return f'/nonexistent/share/{package}'
+
+
+def by_name(nodes):
+    return {n.name: n for n in nodes}
+
+
+def test_defaults_are_the_demo_graph():
+    nodes = by_name(simulation_graph(GraphOptions(), fake_share))
+    assert set(nodes) == {'plant', 'estimator', 'trajectory', 'controller', 'planner'}
+    assert nodes['plant'].parameters['mode'] == 'lockstep'
+    assert nodes['plant'].required
+    # Every node but the clock source runs on sim time in lock-step.
+    assert 'use_sim_time' not in nodes['plant'].parameters
+    assert all(n.parameters['use_sim_time'] for k, n in nodes.items() if k != 'plant')
+
+
+def test_realtime_graph_uses_wall_time():
+    nodes = simulation_graph(parse_launch_arguments(['mode:=realtime', 'duration:=0']), fake_share)
+    assert not any(n.parameters.get('use_sim_time') for n in nodes)
+    assert not any(n.required for n in nodes)
+
+
+def test_hardware_graph_swaps_plant_for_bridge():
+    opts = parse_launch_arguments(['joint:=gimbaled', 'attitude_source:=encoders', 'port:=/dev/ttyUSB3'])
+    nodes = by_name(hardware_graph(opts, fake_share))
+    assert 'plant' not in nodes
+    assert nodes['daq_bridge'].parameters['port'] == '/dev/ttyUSB3'
+    assert nodes['encoders'].executable == 'encoders'
+    sim = by_name(simulation_graph(parse_launch_arguments(['joint:=gimbaled', 'attitude_source:=encoders']),
+                                   fake_share))
+    # Same control nodes, same remaps: swapping is one node.
+    for name in ('encoders', 'trajectory', 'controller', 'planner'):
+        assert nodes[name].remappings == sim[name].remappings
+        assert nodes[name].executable == sim[name].executable
+
+
+def test_ros_arguments_match_ros2_run_syntax():
+    spec = NodeSpec('tvc_control', 'controller', 'controller', {'kp': 1.5e5, 'use_sim_time': True,
+                                                               'controller': 'pi'},
+                    ['/cfg/controller.yaml'], [('attitude', 'attitude/encoders')])
+    assert spec.ros_arguments('tvc') == [
+        '--ros-args', '-r', '__node:=controller', '-r', '__ns:=/tvc', '--params-file', '/cfg/controller.yaml',
+        '-p', 'kp:=150000.0', '-p', 'use_sim_time:=true', '-p', 'controller:=pi',
+        '-r', 'attitude:=attitude/encoders']
+
+
+def test_launch_arguments_are_typed_and_validated():
+    opts = parse_launch_arguments(['seed:=7', 'duration:=2.5', 'record:=true', 'bag:=/tmp/x',
+                                   'controller.kp:=2e5'])
+    assert (opts.seed, opts.duration, opts.record) == (7, 2.5, True)
+    assert opts.extra == {'controller': {'kp': 2e5}}
+    nodes = by_name(simulation_graph(opts, fake_share))
+    assert nodes['controller'].parameters['kp'] == 2e5
+    assert nodes['recorder'].arguments == ['-a', '-o', '/tmp/x']
+
+
+@pytest.mark.parametrize('args,match', [
+    (['joint:=ball'], "joint='ball'"),
+    (['seed:=many'], 'seed:=many: expected int'),
+    (['colour:=red'], "unknown launch argument 'colour'"),
+    (['record:=true'], 'record=true needs bag'),
+    (['joint:=homokinetic', 'attitude_source:=encoders'], 'no encoders'),
+    (['duration:=-1'], 'duration'),
+    (['joint'], 'expected name:=value'),
+])
+def test_bad_launch_arguments(args, match):
+    with pytest.raises(ValueError, match=match):
+        parse_launch_arguments(args)
+
+
+def test_override_of_unknown_node():
+    with pytest.raises(ValueError, match="unknown node 'planer'"):
+        simulation_graph(parse_launch_arguments(['planer.period:=0.01']), fake_share)
