@@ -147,20 +147,39 @@ class Friction:
 
 @dataclass(frozen=True)
 class Imu:
+    """MPU-6050 (sec. 5.3); noise model in tvc_sim.sensors."""
+
     accel_range: float = _q('m/s^2', 1.0, 1e3)
     gyro_range: float = _q('rad/s', 0.1, 1e3)
     bits: int = _q('bit', 8, 32)
     accel_noise_density: float = _q('m/s^2/sqrt(Hz)', 0.0, 1.0)
     gyro_noise_density: float = _q('rad/s/sqrt(Hz)', 0.0, 1.0)
     bandwidth: float = _q('Hz', 1.0, 1e4)
+    noise_bandwidth_factor: float = _q('1', 1.0, 10.0)
     accel_bias_sigma: float = _q('m/s^2', 0.0, 10.0)
     gyro_bias_sigma: float = _q('rad/s', 0.0, 1.0)
+
+    @property
+    def noise_bandwidth(self) -> float:
+        """Equivalent noise bandwidth of the low-pass, ``factor * bandwidth``, Hz."""
+        return self.noise_bandwidth_factor * self.bandwidth
+
+    @property
+    def accel_noise_sigma(self) -> float:
+        """White-noise standard deviation of one accelerometer sample, m/s^2."""
+        return self.accel_noise_density * math.sqrt(self.noise_bandwidth)
+
+    @property
+    def gyro_noise_sigma(self) -> float:
+        """White-noise standard deviation of one gyroscope sample, rad/s."""
+        return self.gyro_noise_density * math.sqrt(self.noise_bandwidth)
 
 
 @dataclass(frozen=True)
 class Encoder:
     ppr: int = _q('1/rev', 1, 1e6)
     quadrature: int = _q('1', 1, 4)
+    count_bits: int = _q('bit', 8, 64)
 
     @property
     def resolution(self) -> float:

@@ -84,12 +84,20 @@ sensors:
     bits: 16
     accel_noise_density: 3.9e-3      # m/s^2/sqrt(Hz): 400 ug/sqrt(Hz)
     gyro_noise_density: 8.7e-5       # rad/s/sqrt(Hz): 0.005 deg/s/sqrt(Hz)
-    bandwidth: 50.0                  # Hz, internal low-pass filter setting
+    bandwidth: 50.0                  # Hz, internal low-pass filter setting (sec. 5.3)
+    # chosen: per-sample noise sigma = density * sqrt(factor * bandwidth).  The
+    # equivalent noise bandwidth of a first-order low-pass is pi/2 times its
+    # -3 dB frequency; the MPU-6050's DLPF is of higher order (ENBW between 1
+    # and pi/2 times), so pi/2 is the conservative bound.  The filter's time
+    # constant (3 ms) is far below the 20 ms sample period, so samples are
+    # taken as uncorrelated (white at 50 Hz).
+    noise_bandwidth_factor: 1.5707963267948966
     accel_bias_sigma: 0.3            # m/s^2, per-run bias (data sheet zero-g offset +-50 mg after trim)
     gyro_bias_sigma: 0.035           # rad/s, per-run bias (+-20 deg/s initial, trimmed)
   encoder:                           # gimbal crosshead, Cytron B-106-23983
     ppr: 500
     quadrature: 4                    # counts per pulse period
+    count_bits: 32                   # DAQ counter width (int32, app. C / CONTRACTS.md)
   pressure:                          # Sensata 100CP2-74, 62.5 psi/V
     range: 1.7236893e+6               # Pa, 250 psi full scale
     volts_at_zero: 0.5               # V
