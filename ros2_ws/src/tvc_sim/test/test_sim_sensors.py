@@ -1,0 +1,176 @@
+"""Sensor models (tvc_sim.sensors) against rigid-body kinematics and the converters' definitions."""
+
+import dataclasses
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tvc_model.params import load_platform
+from tvc_model.rotations import gimbal_matrix
+from tvc_sim.sensors import SensorModel
+
+PLATFORM = load_platform()
+G = PLATFORM.geometry.gravity
+
+
+def state(q=(0.0, 0.0), qd=(0.0, 0.0), qdd=(0.0, 0.0), forces=(0.0, 0.0),
+          pa=(2e5, 3e5), pb=(4e5, 5e5), ps=15e5):
+    """The PlantState fields the sensors read (gimbaled: q = (alpha, beta))."""
+    return SimpleNamespace(q=np.array(q), qd=np.array(qd), qdd=np.array(qdd), alpha=q[0], beta=q[1],
+                           pressure_a=np.array(pa), pressure_b=np.array(pb), supply_pressure=ps,
+                           forces=np.array(forces))
+
+
+def ideal_platform(**imu):
+    """The platform with IMU noise and bias removed (quantization and range kept)."""
+    s = PLATFORM.sensors
+    fields = dict(accel_noise_density=0.0, gyro_noise_density=0.0, accel_bias_sigma=0.0,
+                  gyro_bias_sigma=0.0)
+    fields.update(imu)
+    return dataclasses.replace(PLATFORM, sensors=dataclasses.replace(
+        s, imu=dataclasses.replace(s.imu, **fields),
+        load_cell=dataclasses.replace(s.load_cell, noise=0.0)))
+
+
+def imu_samples(model, st, n):
+    acc = np.empty((n, 2, 3))
+    gyr = np.empty((n, 2, 3))
+    for k in range(n):
+        r = model.read(st)
+        acc[k] = [r.imu['lower'].accel, r.imu['upper'].accel]
+        gyr[k] = [r.imu['lower'].gyro, r.imu['upper'].gyro]
+    return acc, gyr
+
+
+def test_static_tilt_reads_minus_rt_g_within_noise():
+    alpha, beta = math.radians(8.0), math.radians(-12.0)
+    expected = -gimbal_matrix(alpha, beta).T @ G          # eq. 5.1 with S a = 0
+    model = SensorModel(PLATFORM, seed=3, joint='gimbaled')
+    n = 400
+    acc, gyr = imu_samples(model, state(q=(alpha, beta)), n)
+    imu = PLATFORM.sensors.imu
+    lsb = model.scaling.accel.lsb
+    for i in range(2):
+        # sample mean = truth + this run's bias, to within 5 standard errors
+        mean = acc[:, i].mean(axis=0)
+        tol = 5 * imu.accel_noise_sigma / math.sqrt(n) + lsb
+        np.testing.assert_allclose(mean - model.accel_bias[i], expected, atol=tol)
+        np.testing.assert_allclose(gyr[:, i].mean(axis=0) - model.gyro_bias[i], 0.0,
+                                   atol=5 * imu.gyro_noise_sigma / math.sqrt(n) + model.scaling.gyro.lsb)
+        # the scatter is the white noise of the data sheet density over the ENBW
+        assert acc[:, i].std(axis=0) == pytest.approx(np.full(3, imu.accel_noise_sigma), rel=0.2)
+        assert gyr[:, i].std(axis=0) == pytest.approx(np.full(3, imu.gyro_noise_sigma), rel=0.2)
+    # the ENBW convention: sigma = density * sqrt(pi/2 * 50 Hz)
+    assert imu.accel_noise_sigma == pytest.approx(3.9e-3 * math.sqrt(math.pi / 2 * 50.0))
+
+
+def test_centripetal_and_tangential_terms_at_each_height():
+    # constant-rate spin about x (alpha) through the vertical: a = w x (w x r) = -w^2 h z,
+    # and an angular acceleration about x adds w_dot x r = -w_dot h y (rigid body, O fixed).
+    w, wd = 3.0, 10.0
+    model = SensorModel(ideal_platform(), seed=0, joint='gimbaled')
+    r = model.read(state(qd=(w, 0.0), qdd=(wd, 0.0)))
+    for name, h in (('lower', 0.192), ('upper', 0.302)):
+        expected_f = np.array([0.0, -wd * h, -w * w * h]) - G
+        np.testing.assert_allclose(r.imu[name].accel, expected_f, atol=model.scaling.accel.lsb / 2)
+        np.testing.assert_allclose(r.imu[name].gyro, [w, 0.0, 0.0], atol=model.scaling.gyro.lsb / 2)
+    # the upper IMU feels the larger centripetal pull: difference w^2 (h_u - h_l)
+    dz = r.imu['lower'].accel[2] - r.imu['upper'].accel[2]
+    assert dz == pytest.approx(w * w * 0.110, abs=2 * model.scaling.accel.lsb)
+
+
+def test_readings_are_quantized_to_16_bit_steps():
+    model = SensorModel(ideal_platform(), seed=0, joint='gimbaled')
+    sc = model.scaling
+    r = model.read(state(q=(0.1234, -0.2345), qd=(0.3, -0.2)))
+    for name in ('lower', 'upper'):
+        m = r.imu[name]
+        np.testing.assert_array_equal(m.accel, m.accel_counts * sc.accel.lsb)
+        np.testing.assert_array_equal(m.gyro, m.gyro_counts * sc.gyro.lsb)
+        f, w = model.ideal_imu(state(q=(0.1234, -0.2345), qd=(0.3, -0.2)), 0 if name == 'lower' else 1)
+        assert np.all(np.abs(m.accel - f) <= sc.accel.lsb / 2 + 1e-12)
+        assert np.all(np.abs(m.gyro - w) <= sc.gyro.lsb / 2 + 1e-12)
+    assert sc.accel.lsb == pytest.approx(2 * 9.80665 / 32768, rel=1e-6)
+
+
+def test_ranges_saturate():
+    # 300 deg/s exceeds +-250 deg/s; at 10 rad/s the upper IMU's centripetal -30 m/s^2 beats +-2 g
+    model = SensorModel(PLATFORM, seed=1, joint='gimbaled')
+    r = model.read(state(qd=(0.0, math.radians(300.0))))
+    assert r.imu['lower'].gyro_counts[1] == 32767
+    assert r.imu['lower'].gyro[1] == pytest.approx(model.scaling.gyro.to_si(32767))
+    r = model.read(state(qd=(10.0, 0.0)))
+    assert r.imu['upper'].accel_counts[2] == -32768
+    assert r.imu['upper'].gyro_counts[0] == 32767  # 10 rad/s > 4.36 rad/s
+
+
+def test_seed_reproducibility():
+    states = [state(q=(0.01 * k, -0.02 * k), qd=(0.1, 0.2), forces=(100.0 * k, -50.0)) for k in range(20)]
+
+    def run(seed):
+        m = SensorModel(PLATFORM, seed=seed, joint='gimbaled')
+        out = []
+        for s in states:
+            r = m.read(s)
+            out.append(np.concatenate([r.imu['lower'].accel_counts, r.imu['upper'].gyro_counts,
+                                       r.load_cell_counts]))
+        return np.array(out), m.accel_bias
+
+    a, ba = run(42)
+    b, bb = run(42)
+    c, bc = run(43)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(ba, bb)
+    assert not np.array_equal(a, c)
+    assert not np.array_equal(ba, bc)
+
+
+def test_bias_is_constant_within_a_run_and_spread_across_runs():
+    biases = np.array([SensorModel(PLATFORM, seed=s, joint='gimbaled').gyro_bias for s in range(200)])
+    assert biases.std() == pytest.approx(PLATFORM.sensors.imu.gyro_bias_sigma, rel=0.1)
+    # within one run, with no noise, two reads of the same state agree exactly
+    p = ideal_platform(gyro_bias_sigma=0.035)
+    m = SensorModel(p, seed=5, joint='gimbaled')
+    r1, r2 = m.read(state()), m.read(state())
+    np.testing.assert_array_equal(r1.imu['lower'].gyro, r2.imu['lower'].gyro)
+    np.testing.assert_allclose(r1.imu['lower'].gyro, m.gyro_bias[0], atol=m.scaling.gyro.lsb / 2)
+
+
+def test_encoders_quantize_at_0p18_deg():
+    model = SensorModel(PLATFORM, seed=0, joint='gimbaled')
+    alphas = np.radians(np.linspace(-2.0, 2.0, 401))
+    counts = np.array([model.read(state(q=(a, -a))).encoder_counts for a in alphas])
+    angles = np.array([model.read(state(q=(a, -a))).encoder_angles for a in alphas])
+    steps = np.unique(np.round(np.degrees(np.diff(np.unique(angles[:, 0]))), 12))
+    assert steps.tolist() == [0.18]
+    assert np.all(np.abs(angles[:, 0] - alphas) <= math.radians(0.09) + 1e-12)
+    np.testing.assert_array_equal(counts[:, 1], -counts[:, 0])
+    assert counts[200].tolist() == [0, 0]            # zero at the vertical
+    assert counts[-1, 0] == round(2.0 / 0.18)          # 2 deg -> 11 counts
+
+
+def test_pressures_go_through_the_10_bit_adc_and_loads_through_24_bits():
+    model = SensorModel(PLATFORM, seed=0, joint='gimbaled')
+    sc = model.scaling
+    st = state(pa=(2e5, 3e5), pb=(4e5, 2e6), ps=15e5, forces=(300.0, -200.0))
+    r = model.read(st)
+    assert r.adc_counts[:5].tolist() == [sc.pressure.to_counts(p) for p in (2e5, 4e5, 3e5, 2e6, 15e5)]
+    np.testing.assert_allclose(r.pressure_a, [2e5, 3e5], atol=sc.pressure.lsb / 2)
+    assert r.pressure_b[1] == pytest.approx(sc.pressure.si_max, abs=sc.pressure.lsb)  # 290 psi saturates
+    assert r.supply_pressure == pytest.approx(15e5, abs=sc.pressure.lsb / 2)
+    forces = np.array([model.read(st).forces for _ in range(500)])
+    np.testing.assert_allclose(forces.mean(axis=0), [300.0, -200.0], atol=5 * 0.5 / math.sqrt(500))
+    assert forces.std(axis=0) == pytest.approx([0.5, 0.5], rel=0.15)
+
+
+def test_homokinetic_joint_uses_its_own_kinematics():
+    # rotation vector (u, v) = theta p: a static tilt reads -R^T g of that rotation
+    from tvc_model.rotations import rotation_vector_matrix
+    rv = np.array([0.1, -0.15])
+    model = SensorModel(ideal_platform(), seed=0, joint='homokinetic')
+    st = state(q=tuple(rv))
+    r = model.read(st)
+    expected = -rotation_vector_matrix(np.array([rv[0], rv[1], 0.0])).T @ G
+    np.testing.assert_allclose(r.imu['lower'].accel, expected, atol=model.scaling.accel.lsb / 2)

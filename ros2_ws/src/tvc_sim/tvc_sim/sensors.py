@@ -1,0 +1,172 @@
+"""Sensor models of the platform (sec. 5.3): what the DAQ would read from a plant state.
+
+* Two MPU-6050 IMUs on the table axis at ``geometry.imu_lower_height`` and
+  ``geometry.imu_upper_height``, axes aligned with the table frame S.  True
+  specific force and angular rate from
+  :meth:`tvc_model.kinematics.PlatformKinematics.imu` (eq. 5.1 with the
+  tangential and centripetal acceleration of the mounting point), plus
+
+  - a per-run constant bias per axis, ``N(0, bias_sigma)``, drawn at construction;
+  - white noise per sample, ``sigma = noise_density * sqrt(ENBW)`` with
+    ``ENBW = noise_bandwidth_factor * bandwidth`` (see :class:`tvc_model.params.Imu`;
+    pi/2 * 50 Hz, the first-order-filter value; the 3 ms filter time constant is
+    much shorter than the 20 ms sample period, so successive samples are
+    independent);
+  - 16-bit quantization and saturation at the full-scale range
+    (:mod:`tvc_model.sensor_scaling`).
+
+* Gimbal encoders: alpha and beta quantized to 0.18 deg counts (no noise: an
+  optical incremental encoder does not miss counts at these speeds).
+* Pressure transducers (chambers A and B of both actuators, supply) through the
+  10-bit ADC; the 0.3 psi quantization dominates their noise, so none is added.
+* Load cells: the rod force plus white noise ``sensors.load_cell.noise``,
+  through the 24-bit ADC.
+
+Every random number comes from one ``numpy.random.default_rng(seed)``: the
+same seed and the same sequence of states give the same readings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tvc_model.kinematics import PlatformKinematics
+from tvc_model.params import Platform
+from tvc_model.sensor_scaling import SensorScaling
+
+#: IMU names, in the order of :attr:`SensorModel.heights`.
+IMU_NAMES = ('lower', 'upper')
+
+
+@dataclass(frozen=True)
+class ImuReading:
+    """One IMU sample.
+
+    Attributes
+    ----------
+    accel_counts, gyro_counts : ndarray of int64, shape (3,)
+        Raw int16 codes, axes of S.
+    accel : ndarray, shape (3,)
+        Specific force from the codes, m/s^2.
+    gyro : ndarray, shape (3,)
+        Angular rate from the codes, rad/s.
+    """
+
+    accel_counts: np.ndarray
+    gyro_counts: np.ndarray
+    accel: np.ndarray
+    gyro: np.ndarray
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """The full DAQ frame at one instant, in raw codes and in SI.
+
+    Attributes
+    ----------
+    imu : dict[str, ImuReading]
+        ``'lower'`` and ``'upper'``.
+    encoder_counts : ndarray of int64, shape (2,)
+        Gimbal encoders (alpha, beta), zero at the vertical.
+    encoder_angles : ndarray, shape (2,)
+        (alpha, beta) from the counts, rad.
+    adc_counts : ndarray of int64, shape (8,)
+        10-bit ADC frame (channels of :data:`tvc_model.sensor_scaling.ADC_CHANNELS`).
+    pressure_a, pressure_b : ndarray, shape (2,)
+        Chamber pressures from the ADC, Pa gauge.
+    supply_pressure : float
+        Pa gauge, from the ADC.
+    load_cell_counts : ndarray of int64, shape (2,)
+        24-bit load-cell codes.
+    forces : ndarray, shape (2,)
+        Rod forces from the codes, N (positive pushes).
+    """
+
+    imu: dict
+    encoder_counts: np.ndarray
+    encoder_angles: np.ndarray
+    adc_counts: np.ndarray
+    pressure_a: np.ndarray
+    pressure_b: np.ndarray
+    supply_pressure: float
+    load_cell_counts: np.ndarray
+    forces: np.ndarray
+
+
+class SensorModel:
+    """All sensors of one run.
+
+    Parameters
+    ----------
+    platform : Platform
+        Validated parameters (geometry for the IMU heights, sensors).
+    seed : int
+        Seed of the run's random generator (biases and noise).
+    joint : str
+        ``gimbaled`` or ``homokinetic`` (the kinematics of ``state.q``).
+
+    Attributes
+    ----------
+    scaling : SensorScaling
+        The converters.
+    heights : ndarray, shape (2,)
+        Heights of the lower and upper IMU above O, m.
+    accel_bias, gyro_bias : ndarray, shape (2, 3)
+        This run's constant IMU biases (row per IMU), m/s^2 and rad/s.
+    """
+
+    def __init__(self, platform: Platform, seed: int, joint: str):
+        self.kinematics = PlatformKinematics(platform, joint)
+        self.scaling = SensorScaling(platform)
+        s = platform.sensors
+        self._imu = s.imu
+        self._load_cell_noise = s.load_cell.noise
+        g = platform.geometry
+        self.heights = np.array([g.imu_lower_height, g.imu_upper_height])
+        self._rng = np.random.default_rng(seed)
+        self.accel_bias = self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3))
+        self.gyro_bias = self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3))
+
+    def ideal_imu(self, state, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free (specific force m/s^2, angular rate rad/s) in S of IMU ``index`` (0 lower, 1 upper)."""
+        return self.kinematics.imu(state.q, state.qd, state.qdd, float(self.heights[index]))
+
+    def read(self, state) -> SensorReading:
+        """Sample every sensor at ``state``.
+
+        Parameters
+        ----------
+        state : tvc_sim.plant_model.PlantState
+            Uses ``q, qd, qdd, alpha, beta, pressure_a, pressure_b,
+            supply_pressure, forces``.
+
+        Returns
+        -------
+        SensorReading
+        """
+        sc = self.scaling
+        imu = {}
+        for i, name in enumerate(IMU_NAMES):
+            f, w = self.ideal_imu(state, i)
+            f = f + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
+            w = w + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
+            ac, gc = sc.accel.to_counts(f), sc.gyro.to_counts(w)
+            imu[name] = ImuReading(ac, gc, sc.accel.to_si(ac), sc.gyro.to_si(gc))
+        enc = sc.encoder.to_counts(np.array([state.alpha, state.beta], dtype=float))
+        adc = sc.pressures_to_adc(state.pressure_a, state.pressure_b, float(state.supply_pressure))
+        pa, pb, ps = sc.adc_to_pressures(adc)
+        force = np.asarray(state.forces, dtype=float) + self._rng.normal(
+            0.0, self._load_cell_noise, 2)
+        lc = sc.load_cell.to_counts(force)
+        return SensorReading(imu=imu, encoder_counts=enc, encoder_angles=sc.encoder.to_si(enc),
+                             adc_counts=adc, pressure_a=pa, pressure_b=pb, supply_pressure=ps,
+                             load_cell_counts=lc, forces=sc.load_cell.to_si(lc))
+
+    def imu_covariances(self) -> tuple[float, float]:
+        """Per-axis variance of one accel and one gyro sample about (truth + bias): noise and
+        quantization (lsb^2 / 12), (m/s^2)^2 and (rad/s)^2."""
+        sc = self.scaling
+        return (self._imu.accel_noise_sigma ** 2 + sc.accel.lsb ** 2 / 12.0,
+                self._imu.gyro_noise_sigma ** 2 + sc.gyro.lsb ** 2 / 12.0)
