@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'graph = tvc_bringup.launcher:main',
+            'experiment = tvc_bringup.experiments:main',
         ],
     },
 )

@@ -75,6 +75,7 @@ class GraphOptions:
     seed: int = 1
     duration: float = 6.0          # sim s of the run (lock-step); 0 = until stopped
     namespace: str = 'tvc'
+    shadow_estimator: bool = False  # also run the IMU filter on attitude/estimate (sec. 5.4.1 validation)
     record: bool = False
     bag: str = ''                  # output of the recorder when record is on
     port: str = '/dev/ttyACM0'     # hardware only
@@ -113,6 +114,12 @@ def control_nodes(opts: GraphOptions, share: callable) -> list[NodeSpec]:
     else:
         nodes.append(NodeSpec('tvc_estimation', 'encoders', 'encoders', {**sim_time, 'joint': opts.joint},
                               _config(opts, 'tvc_estimation', 'encoders', share)))
+        if opts.shadow_estimator:
+            nodes.append(NodeSpec('tvc_estimation', 'complementary', 'estimator',
+                                  {**sim_time, 'joint': opts.joint, 'filter': opts.estimator},
+                                  _config(opts, 'tvc_estimation', 'estimator', share),
+                                  remappings=[('attitude', 'attitude/estimate'),
+                                              ('imu/data', 'imu/estimate')]))
     nodes += [
         NodeSpec('tvc_control', 'trajectory', 'trajectory',
                  {**sim_time, 'trajectory': opts.trajectory, 'joint': opts.joint},
