@@ -175,15 +175,19 @@ class SpoolMotion:
     def truncated(self, duration: float) -> SpoolMotion:
         """The first ``duration`` s of this motion, as executed before a new plan replaces it.
 
-        The result ends (and, by convention, rests) at this motion's angle at
-        ``duration``; it is the piece a valve performs in one period when the
-        next command arrives ``duration`` s after this one.
+        The result ends at this motion's angle at ``duration``; it is the piece
+        a valve performs when the next command arrives ``duration`` s after
+        this one.  Its durations add up to ``duration``: a rest segment covers
+        any time after this motion's end.
         """
         end_angle, _ = self.state(duration)
         cut = np.clip(duration - self._times[:-1], 0.0, self.durations)
         keep = cut > 0.0
-        return SpoolMotion(self.start_angle, self.start_velocity, end_angle,
-                           cut[keep], self.accelerations[keep])
+        durations, accelerations = cut[keep], self.accelerations[keep]
+        if duration > self.duration():
+            durations = np.append(durations, duration - self.duration())
+            accelerations = np.append(accelerations, 0.0)
+        return SpoolMotion(self.start_angle, self.start_velocity, end_angle, durations, accelerations)
 
     def moving_intervals(self, rest_velocity: float = _REST_VELOCITY) -> Iterator[tuple[float, float, int]]:
         """Intervals of motion in one direction: ``(t_start, t_end, sign)``, s.
@@ -193,7 +197,7 @@ class SpoolMotion:
         """
         current: list | None = None
         for k in range(self.durations.size):
-            t0, t1 = self._times[k], self._times[k + 1]
+            t0, t1 = float(self._times[k]), float(self._times[k + 1])
             if t1 <= t0:
                 continue
             v0, v1 = self._velocities[k], self._velocities[k + 1]
@@ -448,7 +452,8 @@ class StepperPlanner:
             wait = 0.0
             if direction == -towards and rest_since is not None:
                 wait = max(0.0, rest_since + self.valve.reversal_dwell - t)
-            return [(wait, 0.0)] * (wait > 0.0) + self._approach(0.0, abs(d), towards)
+            rest = [(wait, 0.0)] if wait > 0.0 else []
+            return rest + self._approach(0.0, abs(d), towards)
         moving = 1 if v0 > 0.0 else -1
         stopping = v0 * v0 / (2.0 * a)
         if moving == towards and stopping <= abs(d) + _REACHED:
@@ -479,3 +484,85 @@ class StepperPlanner:
             segments = [(abs(v_cap - u0) / a, sign * a * (1 if v_cap >= u0 else -1)),
                         (cruise, 0.0), (v_cap / a, -sign * a)]
         return [(dur, acc) for dur, acc in segments if dur > 0.0]
+
+
+def periodic_swing(valve: Valve, frequency: float) -> tuple[int, SpoolMotion]:
+    """Largest back-and-forth swing the planner realizes at ``frequency`` (fig. 4.10).
+
+    The demand alternates every half period ``1 / (2 f)`` between two whole-step
+    targets ``m`` steps apart (centred on the null, within the stroke).  A
+    swing is realized when, in the periodic steady state, the spool reaches
+    each target at rest before the next demand, the reversal dwell included:
+    the planner's half-period motions then all take the same time (were the
+    dwell not met, each reversal would wait longer than the one before).
+
+    Parameters
+    ----------
+    valve : Valve
+        Drive limits.
+    frequency : float
+        Swing frequency, Hz (> 0).
+
+    Returns
+    -------
+    (int, SpoolMotion)
+        Peak-to-peak swing ``m`` in steps (0: the spool cannot move at this
+        frequency) and the motion of one half period (steady state).
+    """
+    if not frequency > 0.0:
+        raise ValueError(f'frequency must be positive, got {frequency!r}')
+    half = 0.5 / frequency
+    lo, hi = 0, 2 * max_steps(valve)
+    best = _swing(valve, 0, half)
+    while lo < hi:               # largest m that is realized (realized for m = 0)
+        m = (lo + hi + 1) // 2
+        motion = _swing(valve, m, half)
+        if motion is None:
+            hi = m - 1
+        else:
+            lo, best = m, motion
+    return lo, best
+
+
+def _swing(valve: Valve, m: int, half: float) -> SpoolMotion | None:
+    """Steady half-period motion of an ``m``-step swing with half period ``half``, or None."""
+    low = -(m // 2)
+    planner = StepperPlanner(valve)
+    planner.reset(low * valve.step_angle)
+    motions = [planner.plan(k * half, (low + m * (1 - k % 2)) * valve.step_angle) for k in range(4)]
+    durations = [motion.duration() for motion in motions[1:]]
+    if max(durations) > half or max(durations) - min(durations) > 1e-12:
+        return None
+    return motions[-1]
+
+
+def envelope_corners(valve: Valve) -> dict[str, float]:
+    """Corner frequencies of the planner's swing envelope (fig. 4.10), Hz.
+
+    Found by bisection on the frequency of :func:`periodic_swing`:
+
+    ``stroke``
+        highest frequency at which the full stroke (both ends) is swept;
+    ``velocity``
+        highest frequency at which the largest swing reaches the speed cap
+        (above it, the swing is limited by the acceleration and the dwell);
+    ``motion``
+        highest frequency at which the spool still swings by one step.
+    """
+    def cruises(f: float) -> bool:
+        _, motion = periodic_swing(valve, f)
+        return bool(np.any((motion.accelerations == 0.0)
+                           & (np.abs(motion.state(np.cumsum(motion.durations))[1]) > 0.0)))
+
+    tests = {'stroke': lambda f: periodic_swing(valve, f)[0] == 2 * max_steps(valve),
+             'velocity': cruises,
+             'motion': lambda f: periodic_swing(valve, f)[0] >= 1}
+    f_top = 0.5 / valve.reversal_dwell          # no time left to move (half period = dwell)
+    corners = {}
+    for name, holds in tests.items():
+        lo, hi = 1e-3 * f_top, f_top
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+        corners[name] = lo
+    return corners
