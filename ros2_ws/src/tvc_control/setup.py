@@ -23,6 +23,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'trajectory = tvc_control.trajectory_node:main',
+            'controller = tvc_control.controller_node:main',
         ],
     },
 )

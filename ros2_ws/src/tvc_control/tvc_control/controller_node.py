@@ -1,0 +1,252 @@
+"""``ros2 run tvc_control controller``: decentralized actuator-length control (fig. 5.3).
+
+Subscribes ``attitude`` (tvc_interfaces/Attitude) and ``attitude/setpoint``;
+on each attitude message computes the desired actuator lengths from the latest
+setpoint (inverse kinematics) and the actual ones from the measured attitude
+(gimbaled: the message's alpha/beta, i.e. the encoders; homokinetic: its
+theta/phi), runs the controller of :mod:`tvc_control.controllers` and
+publishes ``valves/demand`` stamped with the attitude's stamp.
+
+Fail-safe: a null demand (output 0, the valve at its null) with a status and a
+reason when the attitude or the setpoint is older than ``stale_periods``
+periods (message stamp vs the node clock), when no setpoint has arrived yet,
+or when an input carries NaN/inf (rejected and counted).  A watchdog on the
+node clock publishes the null demand (stamped now) when attitudes stop
+arriving.  Health on ``/diagnostics`` at about 1 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+
+from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
+from tvc_model.kinematics import JOINTS, PlatformKinematics
+from tvc_model.params import load_platform
+
+from .actuator_targets import ActuatorTargets
+from .controllers import KINDS, P_GAINS, PI_GAINS, gain_errors, make_controller
+from .parameters import declare
+from .run_node import run
+from .static_load import StaticLoad
+
+_GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
+                'model_based': ('kp', 'ki', 'windup_limit')}
+_REBUILD = {'controller', 'output_limit', 'load'} | {f'{k}.{g}' for k, gs in _GAIN_PARAMS.items() for g in gs}
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class ControllerNode(Node):
+    """Controller node; ``kwargs`` go to :class:`rclpy.node.Node`.
+
+    Raises
+    ------
+    ValueError
+        On invalid parameters (unknown controller, joint or load; negative or
+        non-finite gains; non-positive limits).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__('controller', **kwargs)
+        self._platform = load_platform(declare(self, 'platform_file', '', 'platform parameter YAML ("" = packaged)',
+                                               read_only=True))
+        valve = self._platform.valve
+        declare(self, 'controller', 'p', 'control law', choices=KINDS)
+        declare(self, 'p.kp', P_GAINS['kp'], 'units/m, P gain (sec. 5.2)', lo=0.0, hi=1.0e8)
+        for kind in ('pi', 'model_based'):
+            declare(self, f'{kind}.kp', PI_GAINS['kp'], 'units/m, proportional gain', lo=0.0, hi=1.0e8)
+            declare(self, f'{kind}.ki', PI_GAINS['ki'], 'units/(m s), integral gain', lo=0.0, hi=1.0e9)
+            declare(self, f'{kind}.windup_limit', valve.output_full_scale,
+                    'units: the integral is reset when |feedback output| exceeds this '
+                    '(default: the valve saturation)', lo=1.0e-6, hi=1.0e6)
+        declare(self, 'output_limit', valve.output_full_scale,
+                'units: output saturation (full spool stroke = valve.output_full_scale)',
+                lo=1.0e-6, hi=valve.output_full_scale)
+        joint = declare(self, 'joint', 'gimbaled', 'platform joint', choices=JOINTS, read_only=True)
+        declare(self, 'load', 'load1', 'payload for the model-based gravity compensation',
+                choices=tuple(self._platform.loads))
+        self._stale_periods = declare(self, 'stale_periods', 5,
+                                      'periods without attitude or setpoint before a null demand',
+                                      lo=1, hi=10000)
+        rate = declare(self, 'rate', self._platform.daq.rate, 'Hz: control rate (default: DAQ rate)',
+                       lo=1.0, hi=1000.0, read_only=True)
+        self._period = 1.0 / rate
+
+        self._targets = ActuatorTargets(PlatformKinematics(self._platform, joint))
+        self._hydraulics = None            # built on first use by the model-based controller
+        self._controller = self._build({})
+        self._setpoint: AttitudeSetpoint | None = None
+        self._setpoint_invalid = ''
+        self._last_attitude: float | None = None   # stamp of the last valid attitude, s
+        self._started: float | None = None   # first clock reading, s
+        self._reset_pending = False
+        self.counts = {'demands': 0, 'null_demands': 0, 'rejected_attitude': 0, 'rejected_setpoint': 0,
+                       'saturated': 0}
+        self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
+
+        self._pub = self.create_publisher(ValveDemand, 'valves/demand', 10)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
+        self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
+        self.create_timer(self._period, self._watchdog)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.get_logger().info(f'{self._controller.kind} controller on the {joint} joint, '
+                               f'stale after {self._stale_periods} periods of {self._period:g} s')
+
+    # --- configuration --------------------------------------------------
+    def _build(self, changes: dict):
+        """Controller from the current parameters overlaid with ``changes``; ValueError if invalid."""
+        def value(name):
+            return changes[name] if name in changes else self.get_parameter(name).value
+        kind = value('controller')
+        if kind not in KINDS:
+            raise ValueError(f'controller {kind!r} unknown; expected one of {list(KINDS)}')
+        gains = {g: value(f'{kind}.{g}') for g in _GAIN_PARAMS[kind]}
+        problems = gain_errors(kind, {**gains, 'output_limit': value('output_limit')})
+        if problems:
+            raise ValueError('; '.join(problems))
+        load = self._platform.load(value('load'))          # ParameterError (a ValueError) if unknown
+        models = {}
+        if kind == 'model_based':
+            from tvc_model.hydraulics import ValveHydraulics   # only the model-based law needs it
+            if self._hydraulics is None:
+                self._hydraulics = ValveHydraulics(self._platform)
+            models = {'hydraulics': self._hydraulics,
+                      'static_load': StaticLoad(self._targets.kinematics, load),
+                      'rad_per_output_unit': self._platform.valve.rad_per_output_unit}
+        return make_controller(kind, output_limit=value('output_limit'), **models, **gains)
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        changes = {p.name: p.value for p in params}
+        if _REBUILD & set(changes):
+            try:
+                controller = self._build(changes)
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            self._controller = controller   # a new controller starts with zero integrals
+            self.get_logger().info(f'parameters changed: {sorted(changes)}; {controller.kind} controller rebuilt')
+        self._stale_periods = changes.get('stale_periods', self._stale_periods)
+        return SetParametersResult(successful=True)
+
+    # --- inputs ------------------------------------------------------------
+    def _on_setpoint(self, msg: AttitudeSetpoint) -> None:
+        values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
+        if not all(math.isfinite(v) for v in values):
+            self.counts['rejected_setpoint'] += 1
+            self._setpoint_invalid = f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
+            self.get_logger().warning(self._setpoint_invalid, throttle_duration_sec=1.0)
+            return
+        self._setpoint, self._setpoint_invalid = msg, ''
+
+    def _on_attitude(self, msg: Attitude) -> None:
+        stamp = _seconds(msg.header.stamp)
+        values = (msg.theta, msg.phi, msg.alpha, msg.beta)
+        if not all(math.isfinite(v) for v in values):
+            self.counts['rejected_attitude'] += 1
+            why = f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}'
+            self.get_logger().warning(why, throttle_duration_sec=1.0)
+            self._null(msg.header.stamp, ValveDemand.STATUS_INVALID_INPUT, why)
+            return
+        now = self._now()
+        limit = self._stale_periods * self._period
+        q = self._targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
+        actual = self._targets.actual_lengths(q)
+        sp = self._setpoint
+        desired = (self._targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
+                   if sp is not None and not self._setpoint_invalid else None)
+        dt = stamp - self._last_attitude if self._last_attitude is not None else self._period
+        self._last_attitude = stamp
+        status, why = ValveDemand.STATUS_OK, ''
+        if self._setpoint_invalid:
+            status, why = ValveDemand.STATUS_INVALID_INPUT, self._setpoint_invalid
+        elif sp is None:
+            status, why = ValveDemand.STATUS_NOT_READY, 'no setpoint received yet'
+        elif now is not None and now - stamp > limit:
+            status, why = ValveDemand.STATUS_STALE_FEEDBACK, \
+                f'attitude is {now - stamp:.3f} s old (limit {limit:.3f} s)'
+        elif now is not None and now - _seconds(sp.header.stamp) > limit:
+            status, why = ValveDemand.STATUS_STALE_SETPOINT, \
+                f'setpoint is {now - _seconds(sp.header.stamp):.3f} s old (limit {limit:.3f} s)'
+        if status != ValveDemand.STATUS_OK:
+            self._null(msg.header.stamp, status, why, desired, actual)
+            return
+        if self._reset_pending:
+            self._controller.reset()
+            self._reset_pending = False
+        if not 0.0 < dt <= limit:           # first message, a repeated stamp, or after a gap
+            dt = self._period
+        error = desired.lengths - actual
+        output = self._controller.update(error, dt, desired)
+        self._publish(msg.header.stamp, output, desired.lengths, actual, ValveDemand.STATUS_OK, '')
+
+    # --- outputs -----------------------------------------------------------
+    def _now(self) -> float | None:
+        """Node clock, s; None before the first /clock under sim time."""
+        ns = self.get_clock().now().nanoseconds
+        return ns * 1e-9 if ns else None
+
+    def _null(self, stamp, status: int, why: str, desired=None, actual=None) -> None:
+        self.get_logger().warning(f'null demand: {why}', throttle_duration_sec=1.0)
+        self._reset_pending = True
+        nan = np.full(2, math.nan)
+        self._publish(stamp, np.zeros(2), nan if desired is None else desired.lengths,
+                      nan if actual is None else actual, status, why)
+
+    def _publish(self, stamp, output: np.ndarray, desired: np.ndarray, actual: np.ndarray,
+                 status: int, why: str) -> None:
+        limit = self._controller.output_limit
+        msg = ValveDemand()
+        msg.header.stamp = stamp
+        msg.header.frame_id = ''
+        msg.output = [float(u) for u in output]
+        msg.spool_angle = [float(u) * self._platform.valve.rad_per_output_unit for u in output]
+        msg.length_desired = [float(v) for v in desired]
+        msg.length_actual = [float(v) for v in actual]
+        msg.length_error = [float(d - a) for d, a in zip(desired, actual)]
+        saturated = [bool(abs(u) >= limit) for u in output]
+        msg.saturated = saturated
+        msg.status, msg.reason = status, why
+        self._pub.publish(msg)
+        self.counts['demands'] += 1
+        self.counts['null_demands'] += status != ValveDemand.STATUS_OK
+        self.counts['saturated'] += any(saturated)
+        self._last_status, self._last_reason = status, why
+
+    def _watchdog(self) -> None:
+        now = self._now()
+        if now is None:
+            return
+        if self._started is None:
+            self._started = now
+        last = self._last_attitude if self._last_attitude is not None else self._started
+        limit = self._stale_periods * self._period
+        if now - last > limit:
+            stamp = self.get_clock().now().to_msg()
+            what = 'no attitude received' if self._last_attitude is None else 'no attitude'
+            self._null(stamp, ValveDemand.STATUS_STALE_FEEDBACK,
+                       f'{what} for {now - last:.3f} s (limit {limit:.3f} s)')
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus()
+        status.name = f'{self.get_name()}: actuator-length controller'
+        status.hardware_id = 'tvc_control'
+        status.level = DiagnosticStatus.OK if self._last_status == ValveDemand.STATUS_OK else DiagnosticStatus.WARN
+        status.message = self._last_reason or 'ok'
+        status.values = [KeyValue(key='controller', value=self._controller.kind)] + \
+            [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [status]
+        self._diag_pub.publish(arr)
+
+
+def main(args=None) -> int:
+    return run(ControllerNode, 'controller', args)

@@ -1,0 +1,237 @@
+"""Decentralized actuator-length controllers (fig. 5.3, sec. 5.2, 6.5) and a model-based one.
+
+Each actuator has its own loop on the length error ``e = l_desired - l_actual``
+(m); the output ``u`` is in controller units (``valve.output_full_scale`` = 200
+units = 14.4 deg of spool, sec. 5.2), positive extends the actuator, saturated
+at ``+-output_limit``.
+
+``p``
+    ``u = kp e`` (kp = 1.0e5 units/m, sec. 5.2).
+``pi``
+    ``u = kp e + ki int(e dt)`` (kp = 1.5e5, ki = 2.0e3, sec. 6.5) with the
+    thesis's anti-windup: an actuator's integral is reset to zero when the
+    magnitude of its output exceeds ``windup_limit``.
+``model_based`` (beyond the thesis, its future work sec. 7.1)
+    ``u = u_ff + u_fb``: a feedforward spool angle that makes the valve deliver
+    the setpoint's actuator speed ``l_d_dot = J_l q_d_dot`` against the static
+    gravity load ``F = -J_l^-T Q_g(q_d)`` (:class:`~tvc_control.static_load.StaticLoad`),
+    obtained by inverting the valve-flow model
+    (``ValveHydraulics.spool_angle_for(speed, external_force)``), plus the PI
+    feedback above on the residual length error.
+
+API (CONTRACTS.md): :func:`make_controller` returns an object with
+``update(error, dt, context) -> output`` and ``reset()``; ``context`` is the
+:class:`~tvc_control.actuator_targets.DesiredState` of the setpoint (used by
+the model-based controller only).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol
+
+import numpy as np
+
+from .actuator_targets import DesiredState
+from .static_load import StaticLoad
+
+KINDS = ('p', 'pi', 'model_based')
+
+# Defaults of the thesis: P of sec. 5.2, PI of sec. 6.5.
+P_GAINS = {'kp': 1.0e5}
+PI_GAINS = {'kp': 1.5e5, 'ki': 2.0e3}
+
+
+class Hydraulics(Protocol):
+    """The part of ``tvc_model.hydraulics.ValveHydraulics`` the feedforward needs."""
+
+    def spool_angle_for(self, speed: float, external_force: float) -> float: ...
+
+
+def gain_errors(kind: str, gains: dict[str, float]) -> list[str]:
+    """Problems with a controller configuration (empty when valid).
+
+    Gains must be finite and non-negative, limits finite and positive, and
+    only the gains of ``kind`` may be given.
+    """
+    allowed = {'p': {'kp', 'output_limit'},
+               'pi': {'kp', 'ki', 'windup_limit', 'output_limit'},
+               'model_based': {'kp', 'ki', 'windup_limit', 'output_limit'}}
+    if kind not in allowed:
+        return [f'controller {kind!r} unknown; expected one of {list(KINDS)}']
+    out = [f'{kind}: unknown gain {k!r} (expected {sorted(allowed[kind])})'
+           for k in sorted(set(gains) - allowed[kind])]
+    for k, v in gains.items():
+        if k not in allowed[kind]:
+            continue
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            out.append(f'{kind}.{k} must be a finite number, got {v!r}')
+        elif k in ('kp', 'ki') and v < 0.0:
+            out.append(f'{kind}.{k} must be >= 0, got {v}')
+        elif k in ('windup_limit', 'output_limit') and v <= 0.0:
+            out.append(f'{kind}.{k} must be > 0, got {v}')
+    return out
+
+
+def saturate(u: np.ndarray, limit: float) -> np.ndarray:
+    """Clip the output to ``+-limit`` units."""
+    return np.clip(u, -limit, limit)
+
+
+class PController:
+    """``u = sat(kp e)`` per actuator (sec. 5.2).
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain, units/m.
+    output_limit : float
+        Saturation, units.
+    """
+
+    kind = 'p'
+
+    def __init__(self, output_limit: float, kp: float = P_GAINS['kp']):
+        self.kp = float(kp)
+        self.output_limit = float(output_limit)
+
+    def update(self, error: np.ndarray, dt: float, context: Any = None) -> np.ndarray:
+        """Output (units, shape (2,)) for the length error ``error`` (m)."""
+        return saturate(self.kp * np.asarray(error, dtype=float), self.output_limit)
+
+    def reset(self) -> None:
+        """Stateless: nothing to reset."""
+
+
+class PIController:
+    """PI with integral reset above ``windup_limit`` (sec. 6.5), per actuator.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain, units/m.
+    ki : float
+        Integral gain, units/(m s).
+    output_limit : float
+        Saturation, units.
+    windup_limit : float, optional
+        An actuator's integral is reset when ``|kp e + ki I|`` exceeds this,
+        units; default ``output_limit``: the integral restarts whenever the
+        valve would saturate (integrating while saturated is what winds up).
+    """
+
+    kind = 'pi'
+
+    def __init__(self, output_limit: float, kp: float = PI_GAINS['kp'], ki: float = PI_GAINS['ki'],
+                 windup_limit: float | None = None):
+        self.kp, self.ki = float(kp), float(ki)
+        self.windup_limit = float(output_limit if windup_limit is None else windup_limit)
+        self.output_limit = float(output_limit)
+        self.integral = np.zeros(2)    # m s
+
+    def feedback(self, error: np.ndarray, dt: float) -> np.ndarray:
+        """Unsaturated ``kp e + ki I`` after integrating and applying the reset, units."""
+        e = np.asarray(error, dtype=float)
+        self.integral = self.integral + e * dt
+        u = self.kp * e + self.ki * self.integral
+        wound = np.abs(u) > self.windup_limit
+        self.integral[wound] = 0.0                # anti-windup reset (sec. 6.5)
+        return np.where(wound, self.kp * e, u)
+
+    def update(self, error: np.ndarray, dt: float, context: Any = None) -> np.ndarray:
+        """Output (units, shape (2,)) for the length error ``error`` (m) over ``dt`` (s)."""
+        return saturate(self.feedback(error, dt), self.output_limit)
+
+    def reset(self) -> None:
+        """Zero both integrals."""
+        self.integral = np.zeros(2)
+
+
+class ModelBasedController:
+    """Valve-model velocity feedforward with static gravity compensation, plus PI feedback.
+
+    Parameters
+    ----------
+    hydraulics : Hydraulics
+        Valve-flow model (``tvc_model.hydraulics.ValveHydraulics``).
+    static_load : StaticLoad
+        Gravity-balancing actuator forces of the platform and its load.
+    rad_per_output_unit : float
+        ``valve.rad_per_output_unit``, rad/unit.
+    output_limit : float
+        Saturation of the sum, units.
+    kp, ki, windup_limit : float
+        Feedback part, as :class:`PIController` (the reset looks at the
+        feedback part only: the feedforward is not wound up).
+    """
+
+    kind = 'model_based'
+
+    def __init__(self, hydraulics: Hydraulics, static_load: StaticLoad, rad_per_output_unit: float,
+                 output_limit: float, kp: float = PI_GAINS['kp'], ki: float = PI_GAINS['ki'],
+                 windup_limit: float | None = None):
+        self.hydraulics = hydraulics
+        self.static_load = static_load
+        self.rad_per_output_unit = float(rad_per_output_unit)
+        self.output_limit = float(output_limit)
+        self._feedback = PIController(math.inf, kp, ki,
+                                      output_limit if windup_limit is None else windup_limit)
+
+    def feedforward(self, desired: DesiredState) -> np.ndarray:
+        """Output (units) at which the valves deliver ``desired.length_rates`` against gravity."""
+        forces = self.static_load.actuator_forces(desired.q)
+        angles = [self.hydraulics.spool_angle_for(float(v), float(f))
+                  for v, f in zip(desired.length_rates, forces)]
+        return np.asarray(angles) / self.rad_per_output_unit
+
+    def update(self, error: np.ndarray, dt: float, context: DesiredState) -> np.ndarray:
+        """Output (units, shape (2,)) for the length error (m), ``dt`` (s) and the setpoint state."""
+        if context is None:
+            raise ValueError('the model-based controller needs the DesiredState as context')
+        return saturate(self.feedforward(context) + self._feedback.feedback(error, dt),
+                        self.output_limit)
+
+    def reset(self) -> None:
+        """Zero the feedback integrals."""
+        self._feedback.reset()
+
+    @property
+    def integral(self) -> np.ndarray:
+        """Feedback integrals, m s."""
+        return self._feedback.integral
+
+
+def make_controller(kind: str, *, output_limit: float, hydraulics: Hydraulics | None = None,
+                    static_load: StaticLoad | None = None, rad_per_output_unit: float | None = None,
+                    **gains: float) -> PController | PIController | ModelBasedController:
+    """Build a controller of ``kind`` (:data:`KINDS`) from validated gains.
+
+    Parameters
+    ----------
+    kind : str
+        ``p``, ``pi`` or ``model_based``.
+    output_limit : float
+        Saturation, units (``valve.output_full_scale`` for the full spool stroke).
+    hydraulics, static_load, rad_per_output_unit
+        Models of the model-based controller (required for it, ignored otherwise).
+    **gains : float
+        ``kp``, ``ki``, ``windup_limit`` as the kind accepts; missing ones take
+        the thesis defaults (:data:`P_GAINS`, :data:`PI_GAINS`; windup_limit =
+        output_limit).
+
+    Raises
+    ------
+    ValueError
+        On an unknown kind, an unknown, non-finite or negative gain, a
+        non-positive limit, or missing models for ``model_based``.
+    """
+    problems = gain_errors(kind, {**gains, 'output_limit': output_limit})
+    if problems:
+        raise ValueError('; '.join(problems))
+    if kind == 'p':
+        return PController(output_limit, **gains)
+    if kind == 'pi':
+        return PIController(output_limit, **gains)
+    if hydraulics is None or static_load is None or rad_per_output_unit is None:
+        raise ValueError('model_based needs hydraulics, static_load and rad_per_output_unit')
+    return ModelBasedController(hydraulics, static_load, rad_per_output_unit, output_limit, **gains)
