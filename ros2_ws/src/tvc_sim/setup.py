@@ -23,6 +23,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'plant = tvc_sim.plant_node:main',
         ],
     },
 )

@@ -1,0 +1,214 @@
+"""Node-level tests of `tvc_sim plant` in lock-step: one stamped sensor set per step, progress
+only on command, fail-safe null on a missing command, rejection of infeasible profiles."""
+
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from tvc_interfaces.msg import ActuatorState, GroundTruth, SpoolProfile, ValveCommand
+
+from tvc_model.params import load_platform
+from tvc_model.stepper import SpoolMotion, StepperPlanner, trajectory_violations
+from tvc_sim.plant_node import PlantNode
+from tvc_testing.fixtures import spin_until
+
+PLATFORM = load_platform()
+VALVE = PLATFORM.valve
+PERIOD = PLATFORM.daq.period
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+try:
+    from tvc_sim.plant_model import PlantModel as _RealPlant  # noqa: F401
+    PLANT_FACTORY = None          # the node's default: the real PlantModel
+except ImportError:               # sim-dynamics not landed yet: a stand-in with the contract's API
+    from types import SimpleNamespace
+
+    from tvc_model.kinematics import PlatformKinematics
+
+    class _FakePlant:
+        """qd = spool rate gain * spool angle; records the spool it was driven with."""
+
+        def __init__(self, platform, joint, load, fluid):
+            self.kin = PlatformKinematics(platform, joint)
+            self.q, self.qd, self.t, self.spool = np.zeros(2), np.zeros(2), 0.0, np.zeros(2)
+            self.state = self._state()
+
+        def reset(self, q=None, qd=None):
+            self.q = np.zeros(2) if q is None else np.asarray(q, float)
+            self.qd = np.zeros(2) if qd is None else np.asarray(qd, float)
+            self.state = self._state()
+
+        def advance(self, duration, spool):
+            for tau in np.linspace(0.0, duration, 11)[1:]:
+                self.spool = np.asarray(spool(tau), float)
+                self.qd = 0.5 * self.spool
+                self.q = self.q + self.qd * duration / 10
+            self.t += duration
+            self.state = self._state()
+            return self.state
+
+        def _state(self):
+            r = self.kin.joint.rotation(self.q)
+            act = self.kin.actuators(self.q)
+            return SimpleNamespace(
+                t=self.t, q=self.q, qd=self.qd, qdd=np.zeros(2), rotation=r,
+                omega=self.kin.angular_velocity(self.q, self.qd), omega_dot=np.zeros(3),
+                theta=0.0, phi=0.0, alpha=self.q[0], beta=self.q[1], spin_rate=0.0,
+                lengths=act.length, velocities=act.jacobian @ self.qd, forces=np.array([10.0, -10.0]),
+                friction=np.zeros(2), pressure_a=np.array([5e5, 5e5]), pressure_b=np.array([6e5, 6e5]),
+                supply_pressure=15e5, spool=self.spool.copy(), at_end_stop=np.array([False, False]),
+                base_moment_z=0.0, kinetic_energy=0.0, potential_energy=0.0,
+                table_centre=self.kin.table_centre(self.q))
+
+    PLANT_FACTORY = _FakePlant
+
+SENSOR_TOPICS = {'imu/lower/data_raw': Imu, 'imu/upper/data_raw': Imu,
+                 'gimbal/joint_states': JointState, 'actuators/state': ActuatorState}
+
+
+def stamp_s(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+class Rig:
+    """A test node standing in for estimator + controller + planner."""
+
+    def __init__(self, node_factory, executor, **plant_params):
+        self.executor = executor
+        self.node = node_factory('plant_tester')
+        self.cmd_pub = self.node.create_publisher(ValveCommand, 'valves/command', RELIABLE)
+        self.sensors = {t: [] for t in SENSOR_TOPICS}
+        for topic, mtype in SENSOR_TOPICS.items():
+            self.node.create_subscription(mtype, topic, lambda m, t=topic: self.sensors[t].append(m),
+                                          qos_profile_sensor_data)
+        self.truth: list[GroundTruth] = []
+        self.clock: list[float] = []
+        self.diag: list[DiagnosticArray] = []
+        self.node.create_subscription(GroundTruth, 'sim/ground_truth', self._on_truth, RELIABLE)
+        self.node.create_subscription(Clock, '/clock',
+                                      lambda m: self.clock.append(m.clock.sec + m.clock.nanosec * 1e-9),
+                                      RELIABLE)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, RELIABLE)
+        self.answer_until = -1          # answer steps 0..answer_until
+        self.target = lambda k: 0.0     # spool target for the answer to step k
+        self.planners = [StepperPlanner(VALVE), StepperPlanner(VALVE)]
+        self.sent: list[ValveCommand] = []
+        params = dict(command_timeout=5.0, seed=7)
+        params.update(plant_params)
+        self.plant = node_factory(PlantNode, plant_factory=PLANT_FACTORY, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+
+    def _on_truth(self, msg):
+        self.truth.append(msg)
+        k = round(stamp_s(msg) / PERIOD)
+        if k <= self.answer_until:
+            self.send(msg.header.stamp, k)
+
+    def send(self, stamp, k, motions=None):
+        cmd = ValveCommand()
+        cmd.header.stamp = stamp
+        cmd.step = k
+        t = stamp.sec + stamp.nanosec * 1e-9
+        if motions is None:
+            motions = [p.plan(t, self.target(k)) for p in self.planners]
+        cmd.valves = [SpoolProfile(start_angle=m.start_angle, start_velocity=m.start_velocity,
+                                   target_angle=m.target_angle, durations=list(m.durations),
+                                   accelerations=list(m.accelerations)) for m in motions]
+        self.cmd_pub.publish(cmd)
+        self.sent.append(cmd)
+
+    def spin_until(self, pred, timeout=10.0):
+        return spin_until(self.executor, pred, timeout=timeout)
+
+
+def test_one_stamped_set_per_step_and_progress_only_on_command(node_factory, executor):
+    rig = Rig(node_factory, executor, command_timeout=5.0)
+    n = 12
+    rig.answer_until = n - 1
+    rig.target = lambda k: (20 if k % 4 < 2 else -15) * VALVE.step_angle
+    assert rig.spin_until(lambda: len(rig.truth) >= n + 1)
+    # withheld: no progress past step n (the timeout is 5 s, far away)
+    rig.spin_until(lambda: False, timeout=1.0)
+    assert len(rig.truth) == n + 1
+    assert rig.plant.step == n
+    assert rig.plant.stats['missed'] == 0 and rig.plant.stats['rejected'] == 0
+    expected = [k * PERIOD for k in range(n + 1)]
+    assert [stamp_s(m) for m in rig.truth] == pytest.approx(expected, abs=1e-12)
+    assert rig.clock[:n + 1] == pytest.approx(expected, abs=1e-12)
+    for topic, msgs in rig.sensors.items():
+        assert [stamp_s(m) for m in msgs] == pytest.approx(expected, abs=1e-12), topic
+    imu = rig.sensors['imu/lower/data_raw'][0]
+    assert imu.header.frame_id == 'imu_lower_link' and imu.orientation_covariance[0] == -1.0
+    assert imu.linear_acceleration.z == pytest.approx(9.81, abs=0.5)   # vertical, at rest
+    assert rig.sensors['imu/upper/data_raw'][0].header.frame_id == 'imu_upper_link'
+    js = rig.sensors['gimbal/joint_states'][0]
+    assert list(js.name) == ['gimbal_alpha_joint', 'gimbal_beta_joint'] and len(js.velocity) == 0
+    assert all(math.isnan(x) for x in rig.sensors['actuators/state'][0].spool_angle)
+    # the spool followed each command's profile: ground truth at t_{k+1} = profile k at one period
+    for k, cmd in enumerate(rig.sent[:n]):
+        v = cmd.valves[0]
+        m = SpoolMotion(v.start_angle, v.start_velocity, v.target_angle, np.array(v.durations),
+                        np.array(v.accelerations))
+        assert rig.truth[k + 1].spool_angle[0] == pytest.approx(m.state(PERIOD)[0], abs=1e-12)
+    assert rig.truth[-1].attitude.source == rig.truth[-1].attitude.SOURCE_GROUND_TRUTH
+    # a command answering a stamp other than the awaited one is discarded: still no progress
+    stale = rig.truth[3].header.stamp
+    rig.send(stale, 3, motions=[SpoolMotion.at_rest(0.0)] * 2)
+    rig.spin_until(lambda: rig.plant.stats['discarded'] > 0, timeout=2.0)
+    assert rig.plant.stats['discarded'] == 1 and rig.plant.step == n
+    # answering the awaited step resumes
+    rig.answer_until = n
+    rig.send(rig.truth[-1].header.stamp, n)
+    assert rig.spin_until(lambda: len(rig.truth) == n + 2)
+
+
+def test_missing_command_sends_the_valves_to_null_within_the_rate_limit(node_factory, executor):
+    rig = Rig(node_factory, executor, command_timeout=0.15)
+    rig.answer_until = 3
+    rig.target = lambda k: 150 * VALVE.step_angle        # 10.8 deg, still moving at t_4
+    assert rig.spin_until(lambda: rig.plant.stats['missed'] >= 6, timeout=10.0)
+    spool = np.array([m.spool_angle[0] for m in rig.truth])
+    assert np.max(spool) > 0.1                             # the valve had opened
+    assert spool[-1] == 0.0 and spool[-2] == 0.0           # ... and is back at null
+    assert np.max(np.abs(np.diff(spool))) <= VALVE.max_velocity * PERIOD * (1 + 1e-9)
+    for s in rig.plant.spools:
+        assert trajectory_violations(s.plans, VALVE) == []
+    # the run carried on, one step per timeout, and the counter shows in /diagnostics
+    assert rig.plant.step == 4 + rig.plant.stats['missed']
+    assert rig.spin_until(lambda: any(
+        kv.key == 'missed' and int(kv.value) > 0 for d in rig.diag for kv in d.status[0].values),
+        timeout=3.0)
+
+
+def test_infeasible_profile_is_rejected_and_treated_as_missing(node_factory, executor):
+    rig = Rig(node_factory, executor, command_timeout=5.0)
+    assert rig.spin_until(lambda: len(rig.truth) >= 1)
+    # 0.1 rad in 2 ms: 50 rad/s and 5e4 rad/s^2, far beyond the drive
+    bad = SpoolMotion(0.0, 0.0, 80 * VALVE.step_angle, np.array([1e-3, 1e-3]),
+                      np.array([50 * VALVE.step_angle / 1e-6 * 1e-3, -50 * VALVE.step_angle / 1e-6 * 1e-3]))
+    assert bad.violations(VALVE)
+    rig.send(rig.truth[0].header.stamp, 0, motions=[bad, bad])
+    assert rig.spin_until(lambda: len(rig.truth) >= 2, timeout=3.0)
+    assert rig.plant.stats['rejected'] == 1
+    assert list(rig.truth[1].spool_angle) == [0.0, 0.0]   # valves held at null
+
+
+def test_invalid_parameters_are_refused(node_factory):
+    with pytest.raises(ValueError, match='joint'):
+        node_factory(PlantNode, plant_factory=PLANT_FACTORY,
+                     parameter_overrides=[Parameter('joint', value='spherical')])
+    with pytest.raises(ValueError, match='use_sim_time'):
+        node_factory(PlantNode, plant_factory=PLANT_FACTORY,
+                     parameter_overrides=[Parameter('use_sim_time', value=True)])
+    node = node_factory(PlantNode, plant_factory=PLANT_FACTORY)
+    res = node.set_parameters([Parameter('command_timeout', value=-1.0)])
+    assert not res[0].successful
+    res = node.set_parameters([Parameter('joint', value='homokinetic')])
+    assert not res[0].successful                       # read-only
+    assert node.set_parameters([Parameter('command_timeout', value=0.5)])[0].successful
+    assert node.command_timeout == 0.5
