@@ -23,6 +23,11 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'record = tvc_bags.recorder_node:main',
+            'play = tvc_bags.player_node:main',
+            'report = tvc_bags.report:main',
+            'reindex = tvc_bags.reindex:main',
+            'info = tvc_bags.info:main',
         ],
     },
 )

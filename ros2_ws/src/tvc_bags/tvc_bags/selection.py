@@ -1,0 +1,68 @@
+"""Which discovered topics a recorder takes (``-a``, explicit names, ``--regex``).
+
+Follows rosbag2's recorder: explicit topic names always qualify; ``--all`` takes
+every topic and ``--regex`` every topic the pattern matches anywhere in the name
+(``std::regex_search``); ``--exclude-regex`` then removes matches; hidden topics
+(a name component starting with ``_``) are skipped unless asked for or named
+explicitly.  No rclpy.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+
+def is_hidden(topic: str) -> bool:
+    """Whether a topic name has a hidden component (``/a/_b``)."""
+    return any(part.startswith('_') for part in topic.split('/') if part)
+
+
+def fully_qualified(topic: str, namespace: str = '/') -> str:
+    """``topic`` resolved against ``namespace`` (no ``~`` or substitutions)."""
+    if topic.startswith('/'):
+        return topic
+    ns = namespace.rstrip('/')
+    return f'{ns}/{topic}' if ns else f'/{topic}'
+
+
+@dataclass(frozen=True)
+class TopicSelection:
+    """A recorder's topic filter.
+
+    Attributes
+    ----------
+    all_topics : bool
+        Take every topic.
+    topics : tuple of str
+        Fully qualified names to take.
+    regex : str
+        Take topics this pattern matches (search); ``''`` for none.
+    exclude_regex : str
+        Drop topics this pattern matches (search); ``''`` for none.
+    include_hidden : bool
+        Also take hidden topics under ``all_topics``/``regex``.
+    """
+
+    all_topics: bool = False
+    topics: tuple[str, ...] = ()
+    regex: str = ''
+    exclude_regex: str = ''
+    include_hidden: bool = False
+
+    def __post_init__(self):
+        for pattern in (self.regex, self.exclude_regex):
+            if pattern:
+                re.compile(pattern)  # raises re.error with the position of the mistake
+        if not (self.all_topics or self.topics or self.regex):
+            raise ValueError('nothing to record: give topics, a regex, or all_topics')
+
+    def selects(self, topic: str) -> bool:
+        """Whether ``topic`` (fully qualified) is recorded."""
+        if topic in self.topics:
+            return True
+        if self.exclude_regex and re.search(self.exclude_regex, topic):
+            return False
+        if is_hidden(topic) and not self.include_hidden:
+            return False
+        return self.all_topics or bool(self.regex and re.search(self.regex, topic))
