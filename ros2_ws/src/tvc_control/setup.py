@@ -23,6 +23,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'planner = tvc_control.planner_node:main',
             'trajectory = tvc_control.trajectory_node:main',
             'controller = tvc_control.controller_node:main',
         ],
