@@ -1,0 +1,132 @@
+"""Node-level tests of ``tvc_control trajectory`` (in-process under sim time, and as a process)."""
+
+import math
+import os
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from tvc_control.trajectories import Trajectory, TrajectorySpec
+from tvc_control.trajectory_node import TrajectoryNode
+from tvc_interfaces.msg import AttitudeSetpoint
+from tvc_model.params import load_platform
+from tvc_testing.fixtures import ros_env, spin_until
+
+ROOT = Path(__file__).resolve().parents[4]
+ROS2RUN = ROOT / 'tools' / 'ros2run'
+PERIOD = load_platform().daq.period
+H = load_platform().geometry.table_centre_height
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def test_sim_time_rest_then_circle(node_factory, executor):
+    node = node_factory(TrajectoryNode, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
+        Parameter('rest_duration', value=2.0), Parameter('amplitude', value=math.radians(10.0))])
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
+    clock = probe.create_publisher(Clock, '/clock', 10)
+    assert spin_until(executor, lambda: clock.get_subscription_count() > 0
+                      and node.count_publishers('attitude/setpoint') > 0
+                      and node.count_subscribers('attitude/setpoint') > 0)
+    start = 100.0                                  # sim time does not start at 0: t0 is the first reading
+    published = []
+    for k in range(1, 176):                        # 3.5 s of sim time, one DAQ period per step
+        t = start + k * PERIOD
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
+        clock.publish(msg)
+        published.append(round(t, 6))
+        n = len(got)
+        assert spin_until(executor, lambda: len(got) > n, timeout=3.0), f'no setpoint after /clock {t}'
+    stamps = [round(_stamp(m), 6) for m in got]
+    assert set(stamps) <= set(published)           # stamped with the (sim) node clock
+    t0 = stamps[0]
+    ref = Trajectory(TrajectorySpec(kind='circle', amplitude=math.radians(10.0), rest_duration=2.0), H)
+    rest = [m for m, s in zip(got, stamps) if s - t0 < 2.0 - 1e-6]
+    moving = [(m, s) for m, s in zip(got, stamps) if s - t0 >= 2.0 - 1e-6]
+    assert len(rest) >= 95 and len(moving) >= 70
+    assert all(m.theta == 0.0 and m.phi_rate == 0.0 for m in rest)        # 2 s at the vertical
+    for m, s in moving:
+        expected = ref(s - t0)
+        assert m.theta == pytest.approx(math.radians(10.0))
+        assert m.phi == pytest.approx(expected.phi, abs=1e-6)
+        assert m.phi_rate == pytest.approx(math.pi)
+        assert not m.clipped
+    assert moving[-1][0].phi == pytest.approx(math.pi * (moving[-1][1] - t0 - 2.0), abs=1e-6)
+
+
+def test_clip_and_reject_on_the_node(node_factory, executor):
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
+    wide = [Parameter('trajectory', value='step'), Parameter('amplitude', value=math.radians(35.0)),
+            Parameter('rest_duration', value=0.0), Parameter('rate', value=200.0)]
+    node = node_factory(TrajectoryNode, parameter_overrides=wide + [Parameter('out_of_reach', value='clip')])
+    assert spin_until(executor, lambda: len(got) >= 3, timeout=5.0)
+    assert all(m.clipped and m.theta < math.radians(35.0) for m in got)
+    node.set_parameters([Parameter('out_of_reach', value='reject')])
+    n = len(got)
+    assert spin_until(executor, lambda: node.rejected >= 5, timeout=5.0)
+    spin_until(executor, lambda: False, timeout=0.1)
+    assert len(got) <= n + 1                      # at most one in flight when the mode changed
+
+
+def test_invalid_parameters_at_start_up(node_factory):
+    with pytest.raises(ValueError, match="trajectory 'spiral' unknown"):
+        node_factory(TrajectoryNode, parameter_overrides=[Parameter('trajectory', value='spiral')])
+    with pytest.raises(ValueError, match='out_of_reach'):
+        node_factory(TrajectoryNode, parameter_overrides=[Parameter('out_of_reach', value='ignore')])
+    with pytest.raises(InvalidParameterValueException, match='amplitude'):
+        node_factory(TrajectoryNode, parameter_overrides=[Parameter('amplitude', value=3.0)])
+
+
+def test_invalid_parameter_changes_are_rejected(node_factory):
+    node = node_factory(TrajectoryNode)
+    bad = node.set_parameters([Parameter('trajectory', value='spiral')])[0]
+    assert not bad.successful and 'unknown' in bad.reason
+    zero = node.set_parameters([Parameter('angular_rate', value=0.0)])[0]
+    assert not zero.successful and 'angular_rate' in zero.reason
+    assert not node.set_parameters([Parameter('joint', value='homokinetic')])[0].successful   # read-only
+    ok = node.set_parameters([Parameter('trajectory', value='two_point')])[0]
+    assert ok.successful and node.get_parameter('trajectory').value == 'two_point'
+
+
+def _run(ros_domain, *ros_args):
+    return subprocess.Popen([str(ROS2RUN), 'tvc_control', 'trajectory', '--ros-args', *ros_args],
+                            env=ros_env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def test_process_exits_non_zero_with_a_clear_error(ros_domain):
+    proc = _run(ros_domain, '-p', 'trajectory:=spiral')
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 1
+    assert "invalid parameters: trajectory 'spiral' unknown" in err
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_process_shuts_down_cleanly(ros_domain, node_factory, executor, sig):
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
+    config = ROOT / 'ros2_ws' / 'src' / 'tvc_control' / 'config' / 'trajectory.yaml'
+    proc = _run(ros_domain, '--params-file', str(config), '-r', '__ns:=/tvc', '-r', 'attitude/setpoint:=/attitude/setpoint')
+    try:
+        assert spin_until(executor, lambda: len(got) >= 3, timeout=20.0), proc.stderr.read() if proc.poll() else ''
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=15)
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 0, err
+    assert 'Traceback' not in err
