@@ -132,6 +132,9 @@ class Hydraulics:
     hose_volume: float = _q('m^3', 0.0, 1e-2)
     dead_volume: float = _q('m^3', 1e-8, 1e-2)
     vapour_pressure: float = _q('Pa', 0.0, 1e5)
+    transition_pressure: float = _q('Pa', 1.0, 1e5)
+    end_stop_stiffness: float = _q('N/m', 1e3, 1e10)
+    end_stop_damping: float = _q('N s/m', 0.0, 1e7)
 
 
 @dataclass(frozen=True)

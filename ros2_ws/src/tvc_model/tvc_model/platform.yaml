@@ -58,19 +58,33 @@ hydraulics:                          # ch. 4
   oil_density: 870.0                 # Castrol Hyspin AWS 32 at 15 C (data sheet 0.87 kg/l)
   spool_diameter: 0.032              # rotary spool (sec. 4)
   port_diameter: 0.0095              # connection holes (sec. 4)
-  # chosen: the rotary spool uncovers a circular port with its land edge; at
-  # the geometric centre each metering edge is underlapped by this arc angle,
-  # so the valve is "underlapped symmetric closed-centre" with a small
-  # centre flow (fig. 4.9 shows non-zero flow at null).
-  underlap: 1.0e-3                   # rad of spool at each metering edge
-  leakage_area: 2.0e-8               # m^2, radial-clearance leakage added to every orifice (never zero)
+  # chosen (reasoning in tvc_model/hydraulics.py): each land edge of the rotary
+  # spool uncovers a circular port as a circular segment (arc travel = R theta);
+  # at the geometric centre every metering edge is already open by one
+  # micro-step (0.072 deg = 20 um of edge travel), a small underlap that keeps
+  # the flow gain near null low enough for the 50 Hz P loop; the leakage
+  # (radial clearance, ~15 um along the 30 mm port rim) is the value that then
+  # puts the no-load null at -0.08 deg from the centre (sec. 4.2).
+  underlap: 1.2566370614359172e-3    # rad of spool at each metering edge
+  leakage_area: 4.56e-7              # m^2 added to every orifice (never zero)
   # compressible fluid model only
   bulk_modulus: 1.0e+9                # Pa, effective (oil with some entrained air and hose compliance)
   hose_volume: 2.0e-5                # m^3 per chamber line (about 1 m of 5 mm bore hose)
   dead_volume: 5.0e-6                # m^3 per chamber at the stroke end
   vapour_pressure: 2.0e+3             # Pa absolute, floor of the chamber pressure (no negative absolute pressure)
+  # chosen: below this pressure drop the orifice law of the compressible model
+  # turns from sqrt(dp) to linear (laminar), removing the infinite slope of
+  # eq. 4.2 at dp = 0 that would stall the implicit solver; 0.01 bar is 0.07 %
+  # of the supply, so flows above 0.1 bar are unchanged to better than 0.3 %.
+  transition_pressure: 1.0e+3         # Pa
+  # chosen: cylinder end stops (piston on the cap or the rod-side head) as a
+  # stiff, damped, one-sided contact along the actuator: 2.5 kN (twice the
+  # largest hydraulic force, 15 bar on A_e) indents 0.25 mm; the damping is
+  # about critical for the no-load platform (~10 kg reflected to the rod).
+  end_stop_stiffness: 1.0e+7          # N/m
+  end_stop_damping: 2.0e+4            # N s/m; contact force max(0, k x + c v), never pulls
 
-friction:                            # Stribeck curve (sec. 4.1, fig. 4.4); chosen, see tvc_sim docs
+friction:                            # Stribeck curve (sec. 4.1, fig. 4.4); chosen, reasoning in tvc_model/hydraulics.py
   coulomb: 40.0                      # N, kinetic
   static: 60.0                       # N, breakaway
   stribeck_velocity: 0.005           # m/s

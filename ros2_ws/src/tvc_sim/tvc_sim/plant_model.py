@@ -1,0 +1,413 @@
+"""Plant model: table dynamics + two PDHV-driven actuators, integrated over a control period.
+
+State: the joint coordinates ``q``, rates ``q_dot`` and, for the compressible
+oil model, the four chamber pressures.  The actuator rod force is
+
+    F_i = p_A A_e - p_B A_c - F_f(l_dot) + F_stop(l, l_dot)          (eq. 4.1)
+
+with the pressures algebraic in the speed (``fluid='incompressible'``, eq.
+4.3-4.6, :meth:`ValveHydraulics.pressures_and_slopes`) or integrated
+(``fluid='compressible'``, ``p_dot = beta / V (Q - A l_dot)`` with
+``V = dead + hose + swept volume``).  End stops: a one-sided stiff, damped
+contact ``F_stop = -max(0, k (l - l_max) + c l_dot)`` past ``l_max`` (and the
+mirror image below ``l_min``); with the implicit step it stops the table
+within a fraction of a millimetre of the stroke end without any blow-up.
+
+Integrator: fixed-step variable-coefficient BDF2 (L-stable, 2nd order; the
+thesis used ode15s, a BDF code, with at most 2 ms steps).  Each step is split
+into an equal number of sub-steps of at most ``max_step``.  The kinematics
+(mass matrix, gravity/Coriolis bias, length Jacobian, lengths, chamber
+volumes) is evaluated once per step at the BDF2 predictor of the new state
+(an O(h^3) displacement from the converged point, so 2nd order is kept); the
+stiff part, the actuator force as a function of speed, length and pressures,
+is solved by Newton's method in the two joint rates (the pressures are
+eliminated per chamber, a Schur complement), which is why the step is both
+stable and cheap.  The first step after :meth:`PlantModel.reset` is a
+backward-Euler step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from tvc_model.hydraulics import ValveHydraulics
+from tvc_model.params import Platform
+from tvc_model.rotations import theta_phi_from_matrix
+
+from .dynamics import RigidBodyDynamics
+
+FLUIDS = ('incompressible', 'compressible')
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Plant outputs at one instant (index 0 of every pair is HA1).
+
+    Attributes
+    ----------
+    t : float
+        Simulation time since :meth:`PlantModel.reset`, s.
+    q, qd, qdd : ndarray, shape (2,)
+        Joint coordinates (gimbal (alpha, beta) or rotation vector (u, v)), rad, rad/s, rad/s^2.
+    rotation : ndarray, shape (3, 3)
+        ``F_T_S``.
+    omega, omega_dot : ndarray, shape (3,)
+        Body angular velocity and acceleration in S, rad/s, rad/s^2.
+    theta, phi : float
+        Tilt and azimuth of the table axis (fig. 6.1), rad.
+    alpha, beta : float
+        Gimbal angles of the same table axis, rad.
+    spin_rate : float
+        ``omega`` along the table axis z'' (sec. 6.3.1), rad/s.
+    lengths, velocities : ndarray, shape (2,)
+        Actuator lengths |C2i C3i| (m) and their rates (m/s).
+    forces : ndarray, shape (2,)
+        Net rod force along C2i -> C3i (hydraulic - friction + end stop), N.
+    friction : ndarray, shape (2,)
+        Friction force (opposes ``velocities``), N.
+    pressure_a, pressure_b : ndarray, shape (2,)
+        Chamber pressures, Pa gauge.
+    supply_pressure : float
+        Pa gauge.
+    spool : ndarray, shape (2,)
+        Spool angles theta_V from the null, rad.
+    at_end_stop : ndarray of bool, shape (2,)
+        Actuator in contact with a stroke end.
+    base_moment_z : float
+        z-moment (frame F) the base exerts on the table through the joint, N m (fig. 6.28).
+    base_moment_z_total : float
+        z-moment (frame F) of the base on table + actuators (joint and actuator mounts), N m.
+    kinetic_energy, potential_energy : float
+        J; potential of gravity, zero at O.
+    table_centre : ndarray, shape (3,)
+        Table centre C in F, m.
+    """
+
+    t: float
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    rotation: np.ndarray
+    omega: np.ndarray
+    omega_dot: np.ndarray
+    theta: float
+    phi: float
+    alpha: float
+    beta: float
+    spin_rate: float
+    lengths: np.ndarray
+    velocities: np.ndarray
+    forces: np.ndarray
+    friction: np.ndarray
+    pressure_a: np.ndarray
+    pressure_b: np.ndarray
+    supply_pressure: float
+    spool: np.ndarray
+    at_end_stop: np.ndarray
+    base_moment_z: float
+    base_moment_z_total: float
+    kinetic_energy: float
+    potential_energy: float
+    table_centre: np.ndarray
+
+
+class _ActuatorForces:
+    """Rod forces of both actuators at given speeds, lengths and pressures, with slopes."""
+
+    def __init__(self, platform: Platform, kinematics, fluid: str, actuated: bool):
+        self.valve = ValveHydraulics(platform)
+        self.fluid = fluid
+        self.actuated = actuated
+        h = platform.hydraulics
+        self.l_min = [float(x) for x in kinematics.min_length]
+        self.l_max = [float(x) for x in kinematics.max_length]
+        self.k_stop = h.end_stop_stiffness
+        self.c_stop = h.end_stop_damping
+        self.beta = h.bulk_modulus
+        self.v0 = h.dead_volume + h.hose_volume
+        self.a_e = self.valve.area_a
+        self.a_c = self.valve.area_b
+        self.stroke = platform.actuator.stroke
+
+    def stop(self, i: int, length: float, v: float) -> tuple[float, float, float]:
+        """End-stop contact force (N) and its slopes in length and speed."""
+        over = length - self.l_max[i]
+        if over > 0.0:
+            f = self.k_stop * over + self.c_stop * v
+            if f > 0.0:
+                return -f, -self.k_stop, -self.c_stop
+            return 0.0, 0.0, 0.0
+        under = self.l_min[i] - length
+        if under > 0.0:
+            f = self.k_stop * under - self.c_stop * v
+            if f > 0.0:
+                return f, -self.k_stop, -self.c_stop
+        return 0.0, 0.0, 0.0
+
+    def volumes(self, i: int, length: float) -> tuple[float, float]:
+        """Chamber volumes (hose included) at actuator length ``length``, m^3."""
+        x = min(max(length - self.l_min[i], 0.0), self.stroke)
+        return self.v0 + self.a_e * x, self.v0 + self.a_c * (self.stroke - x)
+
+
+class PlantModel:
+    """The simulated platform: rigid body, valves, cylinders, friction, end stops.
+
+    Parameters
+    ----------
+    platform : Platform
+        Validated parameters.
+    joint : str
+        ``gimbaled`` or ``homokinetic``.
+    load : str
+        ``none``, ``load1`` or ``load2``.
+    fluid : str
+        ``incompressible`` (thesis) or ``compressible``.
+    max_step : float
+        Largest internal step, s.
+    actuated : bool
+        False removes the actuators (no hydraulic, friction or end-stop
+        force): the free platform under gravity, for energy checks.
+    """
+
+    def __init__(self, platform: Platform, joint: str, load: str, fluid: str = 'incompressible',
+                 max_step: float = 2e-3, *, actuated: bool = True):
+        if fluid not in FLUIDS:
+            raise ValueError(f'unknown fluid model {fluid!r}; expected one of {FLUIDS}')
+        if not (math.isfinite(max_step) and 1e-6 <= max_step <= 0.02):
+            raise ValueError(f'max_step {max_step!r} s outside [1e-6, 0.02]')
+        self.platform = platform
+        self.dynamics = RigidBodyDynamics(platform, joint, load)
+        self.kinematics = self.dynamics.kinematics
+        self.fluid = fluid
+        self.max_step = float(max_step)
+        self.actuated = actuated
+        self._act = _ActuatorForces(platform, self.kinematics, fluid, actuated)
+        self.valve = self._act.valve
+        self.reset()
+
+    # -- public API ---------------------------------------------------------------------
+    def reset(self, q: np.ndarray | None = None, qd: np.ndarray | None = None) -> None:
+        """Start again at rest (or at ``q``, ``qd``) at t = 0 with the spools at the null.
+
+        The compressible chamber pressures start at their incompressible values.
+        """
+        self._t = 0.0
+        self._q = np.zeros(2) if q is None else np.array(q, dtype=float)
+        self._qd = np.zeros(2) if qd is None else np.array(qd, dtype=float)
+        if self._q.shape != (2,) or self._qd.shape != (2,) or not (
+                np.all(np.isfinite(self._q)) and np.all(np.isfinite(self._qd))):
+            raise ValueError('q and qd must be finite arrays of shape (2,)')
+        self._spool = np.zeros(2)
+        act = self.kinematics.actuators(self._q)
+        v = act.jacobian @ self._qd
+        self._p = np.zeros(4)
+        for i in range(2):
+            self._p[2 * i:2 * i + 2] = self.valve.incompressible_pressures(0.0, float(v[i]))
+        self._prev = None            # (q, qd, p, h) of the previous step, for BDF2
+        self._qdd = np.zeros(2)
+        self.state = self._make_state()
+
+    def advance(self, duration: float,
+                spool: Callable[[np.ndarray | float], np.ndarray]) -> PlantState:
+        """Integrate over ``[0, duration]`` s with the spool angles ``spool(t)``.
+
+        Parameters
+        ----------
+        duration : float
+            Length of the interval, s (> 0).
+        spool : callable
+            ``spool(t)`` -> spool angles theta_V of both valves (rad), ``t`` in
+            s since the interval's start.  It is called once with the array
+            of sub-step end times, ``t`` of shape (n,), and must then return
+            shape (2, n); if it does not, it is called once per sub-step with
+            a float and must return shape (2,).
+
+        Returns
+        -------
+        PlantState
+            The state at the end of the interval (also ``self.state``).
+        """
+        if not (math.isfinite(duration) and duration > 0.0):
+            raise ValueError(f'duration must be finite and positive, got {duration!r}')
+        n = max(1, math.ceil(duration / self.max_step - 1e-9))
+        h = duration / n
+        times = h * np.arange(1, n + 1)
+        angles = self._spool_angles(spool, times)
+        for k in range(n):
+            self._step(h, angles[0, k], angles[1, k])
+        self._t += duration
+        self._spool = angles[:, -1].copy()
+        self.state = self._make_state()
+        return self.state
+
+    # -- internals ----------------------------------------------------------------------
+    @staticmethod
+    def _spool_angles(spool, times: np.ndarray) -> np.ndarray:
+        out = None
+        try:
+            out = np.asarray(spool(times), dtype=float)
+        except (TypeError, ValueError):
+            out = None
+        if out is None or out.shape != (2, times.size):
+            out = np.array([np.asarray(spool(float(t)), dtype=float).reshape(2) for t in times]).T
+        if not np.all(np.isfinite(out)):
+            raise ValueError('spool(t) returned a non-finite angle')
+        return out
+
+    def _step(self, h: float, th1: float, th2: float) -> None:
+        """One BDF2 step of size ``h`` with spool angles ``th1``, ``th2`` at its end."""
+        q_n, qd_n, p_n = self._q, self._qd, self._p
+        if self._prev is None:
+            a1, a2, b = 1.0, 0.0, 1.0
+            q_b, qd_b, p_b = q_n, qd_n, p_n
+        else:
+            q_m, qd_m, p_m, h_m = self._prev
+            w = h / h_m
+            a1 = (1.0 + w) ** 2 / (1.0 + 2.0 * w)
+            a2 = -w * w / (1.0 + 2.0 * w)
+            b = (1.0 + w) / (1.0 + 2.0 * w)
+            q_b = a1 * q_n + a2 * q_m
+            qd_b = a1 * qd_n + a2 * qd_m
+            p_b = a1 * p_n + a2 * p_m
+        bh = b * h
+        qd_pred = qd_n + h * self._qdd
+        q_pred = q_b + bh * qd_pred
+        terms = self.dynamics.terms(q_pred, qd_pred)
+        qd_new, p_new = self._solve(terms, qd_b, p_b, qd_pred, bh, (th1, th2))
+        self._prev = (q_n, qd_n, p_n, h)
+        self._qdd = (qd_new - qd_b) / bh
+        self._q = q_b + bh * qd_new
+        self._qd = qd_new
+        self._p = p_new
+
+    def _solve(self, terms, qd_b, p_b, qd_pred, bh, thetas):
+        """Newton solve of the implicit step for the new rates (and pressures)."""
+        m = terms.mass
+        m00, m01, m10, m11 = float(m[0, 0]), float(m[0, 1]), float(m[1, 0]), float(m[1, 1])
+        bias0, bias1 = float(terms.bias[0]), float(terms.bias[1])
+        jl = terms.actuators.jacobian
+        j00, j01, j10, j11 = float(jl[0, 0]), float(jl[0, 1]), float(jl[1, 0]), float(jl[1, 1])
+        x0, x1 = float(qd_pred[0]), float(qd_pred[1])
+        b0, b1 = float(qd_b[0]), float(qd_b[1])
+        if not self.actuated:
+            # linear: M (qd - qd_b) = bh bias
+            det = m00 * m11 - m01 * m10
+            r0, r1 = bh * bias0, bh * bias1
+            return (np.array([b0 + (m11 * r0 - m01 * r1) / det, b1 + (m00 * r1 - m10 * r0) / det]),
+                    p_b.copy())
+        act = self._act
+        valve = self.valve
+        lp = terms.actuators.length
+        l_pred = (float(lp[0]), float(lp[1]))
+        areas = (valve.areas(thetas[0]), valve.areas(thetas[1]))
+        compressible = self.fluid == 'compressible'
+        p = [float(x) for x in p_b]
+        if compressible:
+            vols = (act.volumes(0, l_pred[0]), act.volumes(1, l_pred[1]))
+            cb = [bh * act.beta / vols[0][0], bh * act.beta / vols[0][1],
+                  bh * act.beta / vols[1][0], bh * act.beta / vols[1][1]]
+        jrows = ((j00, j01), (j10, j11))
+        for _ in range(12):
+            f = [0.0, 0.0]
+            d = [0.0, 0.0]
+            dps = [None, None]
+            for i in range(2):
+                ji0, ji1 = jrows[i]
+                v = ji0 * x0 + ji1 * x1
+                length = l_pred[i] + bh * (ji0 * (x0 - float(qd_pred[0])) + ji1 * (x1 - float(qd_pred[1])))
+                ff, dff = valve.stribeck.force_and_slope(v)
+                fs, dfs_dl, dfs_dv = act.stop(i, length, v)
+                a_o, a_c = areas[i]
+                if compressible:
+                    pa, pb = p[2 * i], p[2 * i + 1]
+                    qa1, sa1 = valve.regularized_flow(a_o, valve.supply - pa)
+                    qa2, sa2 = valve.regularized_flow(a_c, pa - valve.tank)
+                    qb1, sb1 = valve.regularized_flow(a_o, pb - valve.tank)
+                    qb2, sb2 = valve.regularized_flow(a_c, valve.supply - pb)
+                    ca, cbb = cb[2 * i], cb[2 * i + 1]
+                    ra = pa - float(p_b[2 * i]) - ca * (qa1 - qa2 - act.a_e * v)
+                    rb = pb - float(p_b[2 * i + 1]) - cbb * (act.a_c * v - (qb1 - qb2))
+                    ja = 1.0 + ca * (sa1 + sa2)
+                    jb = 1.0 + cbb * (sb1 + sb2)
+                    ga = ca * act.a_e
+                    gb = -cbb * act.a_c
+                    # delta p = -(r + g dv) / j  ->  linearized force constant part and slope
+                    f[i] = (pa - ra / ja) * act.a_e - (pb - rb / jb) * act.a_c - ff + fs
+                    d[i] = -act.a_e * ga / ja + act.a_c * gb / jb - dff + dfs_dv + bh * dfs_dl
+                    dps[i] = (ra, ja, ga, rb, jb, gb)
+                else:
+                    pa, pb, dpa, dpb = valve.pressures_and_slopes(a_o, a_c, v)
+                    f[i] = pa * act.a_e - pb * act.a_c - ff + fs
+                    d[i] = act.a_e * dpa - act.a_c * dpb - dff + dfs_dv + bh * dfs_dl
+            # residual R = M (x - qd_b) - bh (bias + J_l^T F)
+            r0 = m00 * (x0 - b0) + m01 * (x1 - b1) - bh * (bias0 + j00 * f[0] + j10 * f[1])
+            r1 = m10 * (x0 - b0) + m11 * (x1 - b1) - bh * (bias1 + j01 * f[0] + j11 * f[1])
+            # Jacobian  M - bh J_l^T D J_l
+            k00 = m00 - bh * (j00 * d[0] * j00 + j10 * d[1] * j10)
+            k01 = m01 - bh * (j00 * d[0] * j01 + j10 * d[1] * j11)
+            k10 = m10 - bh * (j01 * d[0] * j00 + j11 * d[1] * j10)
+            k11 = m11 - bh * (j01 * d[0] * j01 + j11 * d[1] * j11)
+            det = k00 * k11 - k01 * k10
+            dx0 = -(k11 * r0 - k01 * r1) / det
+            dx1 = -(k00 * r1 - k10 * r0) / det
+            x0 += dx0
+            x1 += dx1
+            if compressible:
+                for i in range(2):
+                    ra, ja, ga, rb, jb, gb = dps[i]
+                    dv = jrows[i][0] * dx0 + jrows[i][1] * dx1
+                    p[2 * i] = max(p[2 * i] - (ra + ga * dv) / ja, valve.vapour)
+                    p[2 * i + 1] = max(p[2 * i + 1] - (rb + gb * dv) / jb, valve.vapour)
+            if abs(dx0) + abs(dx1) <= 1e-12 * (1.0 + abs(x0) + abs(x1)):
+                break
+        return np.array([x0, x1]), np.array(p)
+
+    def _outputs(self, terms, qd, spool):
+        """Actuator speeds, forces, friction, pressures and stop flags at a state."""
+        act = self._act
+        jl = terms.actuators.jacobian
+        vel = jl @ qd
+        forces = np.zeros(2)
+        fric = np.zeros(2)
+        pa = np.zeros(2)
+        pb = np.zeros(2)
+        stop = np.zeros(2, dtype=bool)
+        for i in range(2):
+            v = float(vel[i])
+            if self.fluid == 'compressible':
+                pa[i], pb[i] = self._p[2 * i], self._p[2 * i + 1]
+            else:
+                pa[i], pb[i] = self.valve.incompressible_pressures(float(spool[i]), v)
+            if not self.actuated:
+                continue
+            fric[i] = self.valve.stribeck.force_and_slope(v)[0]
+            fs = act.stop(i, float(terms.actuators.length[i]), v)[0]
+            stop[i] = (terms.actuators.length[i] >= act.l_max[i]
+                       or terms.actuators.length[i] <= act.l_min[i])
+            forces[i] = pa[i] * act.a_e - pb[i] * act.a_c - fric[i] + fs
+        return vel, forces, fric, pa, pb, stop
+
+    def _make_state(self) -> PlantState:
+        q, qd = self._q.copy(), self._qd.copy()
+        dyn = self.dynamics
+        terms = dyn.terms(q, qd)
+        vel, forces, fric, pa, pb, stop = self._outputs(terms, qd, self._spool)
+        qdd = np.linalg.solve(terms.mass, terms.bias + terms.actuators.jacobian.T @ forces)
+        omega_dot = terms.jw @ qdd + terms.jwd_qd
+        m_joint, m_total = dyn.base_moments(terms, omega_dot, forces)
+        theta, phi = theta_phi_from_matrix(terms.rotation)
+        alpha, beta = dyn.joint.gimbal_angles(q)
+        return PlantState(
+            t=self._t, q=q, qd=qd, qdd=qdd, rotation=terms.rotation, omega=terms.omega,
+            omega_dot=omega_dot, theta=theta, phi=phi, alpha=alpha, beta=beta,
+            spin_rate=float(terms.omega[2]), lengths=terms.actuators.length.copy(),
+            velocities=vel, forces=forces, friction=fric, pressure_a=pa, pressure_b=pb,
+            supply_pressure=self.valve.supply, spool=self._spool.copy(), at_end_stop=stop,
+            base_moment_z=m_joint, base_moment_z_total=m_total,
+            kinetic_energy=dyn.kinetic_energy(q, qd), potential_energy=dyn.potential_energy(q),
+            table_centre=self.kinematics.table_centre(q))
