@@ -1,0 +1,324 @@
+"""The estimator's sample pipeline, without ROS: validation, calibration, gaps, filter, status.
+
+One :class:`AttitudeEstimator` consumes stamped IMU samples (raw gyro and
+accelerometer, body frame S) in arrival order and returns an :class:`Estimate`
+for every accepted sample:
+
+1. non-finite samples are skipped and counted; stamps not later than the
+   previous accepted one (out of order or duplicate) are rejected and counted;
+2. an accelerometer axis at the sensor's range (within 2 LSB of
+   ``platform.sensors.imu.accel_range``) marks the sample saturated: its
+   accelerometer is not used (STATUS_ACCEL_SATURATED | STATUS_ACCEL_REJECTED);
+3. until a rest window has been accepted (:mod:`.calibration`) the estimate is
+   flagged INITIALISING and DEGRADED (and MOVING_AT_START after a refused
+   window); on acceptance the biases are set and the filter restarts from the
+   calibrated accelerometer attitude (the vertical, for the joints);
+4. the step dt is taken from the stamps; the nominal period is the median of
+   the recent steps, so any sample rate works; a step longer than
+   ``gap_periods`` nominal periods is bridged on the gyro alone
+   (STATUS_GYRO_ONLY, accelerometer unused on that step);
+5. the filter (:mod:`.filters`) advances with the bias-corrected samples.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from tvc_interfaces.msg import Attitude
+from tvc_model.params import Platform
+from tvc_model.rotations import gimbal_angles_from_axis, theta_phi_from_axis
+
+from .calibration import CalibrationLimits, CalibrationResult, RestCalibrator
+from .filters import FILTERS, ComplementaryFilter, InclinationFilter, MahonyFilter
+
+IMUS = ('lower', 'upper')
+# Tuning values that may change while running.
+TUNABLE = ('weight', 'mahony_kp', 'mahony_ki', 'accel_gate', 'inclination_kp', 'inclination_ki',
+           'inclination_tau', 'gap_periods')
+_PERIOD_HISTORY = 25
+
+
+@dataclass
+class EstimatorConfig:
+    """Choices and tuning of the estimator (node parameters, config/estimator.yaml).
+
+    Attributes
+    ----------
+    filter : str
+        ``complementary`` (thesis, sec. 5.4), ``mahony`` (bias tracking,
+        lever-arm compensation, acceleration gating; on the joint) or
+        ``inclination`` (the same filter, unconstrained, for free motion).
+    joint : str
+        ``gimbaled`` or ``homokinetic`` (ignored by ``inclination``).
+    imu : str
+        ``lower`` or ``upper``: the IMU's height above O from the platform geometry.
+    weight : float
+        Gyro weight w of eq. 5.10 at the platform's DAQ period.
+    mahony_kp, mahony_ki : float
+        Gains of the ``mahony`` filter, 1/s and 1/s^2.
+    accel_gate : float
+        Largest ``| |s| - g |`` at which the accelerometer is used, m/s^2 (mahony).
+    inclination_kp, inclination_ki : float
+        Gains of the ``inclination`` filter, 1/s and 1/s^2.
+    inclination_tau : float
+        Time constant of its accelerometer low-pass in the inertial frame, s.
+    gap_periods : float
+        A step longer than this many nominal periods is a gap.
+    calibration : CalibrationLimits
+        Rest-window thresholds.
+    """
+
+    filter: str = 'complementary'
+    joint: str = 'homokinetic'
+    imu: str = 'lower'
+    weight: float = 0.98
+    mahony_kp: float = 1.0
+    mahony_ki: float = 0.02
+    accel_gate: float = 1.0
+    inclination_kp: float = 0.7
+    inclination_ki: float = 0.002
+    inclination_tau: float = 3.0
+    gap_periods: float = 5.0
+    calibration: CalibrationLimits = field(default_factory=CalibrationLimits)
+
+    def errors(self) -> list[str]:
+        """Every invalid choice, as messages naming the parameter."""
+        out = []
+        if self.filter not in FILTERS:
+            out.append(f'filter={self.filter!r}: expected one of {FILTERS}')
+        if self.joint not in ('gimbaled', 'homokinetic'):
+            out.append(f"joint={self.joint!r}: expected 'gimbaled' or 'homokinetic'")
+        if self.imu not in IMUS:
+            out.append(f'imu={self.imu!r}: expected one of {IMUS}')
+        if not 0.0 <= self.weight <= 1.0:
+            out.append(f'weight={self.weight}: must be in [0, 1]')
+        for name in ('mahony_kp', 'mahony_ki', 'accel_gate', 'inclination_kp', 'inclination_ki'):
+            if not getattr(self, name) >= 0.0:
+                out.append(f'{name}={getattr(self, name)}: must be >= 0')
+        if not self.inclination_tau > 0.0:
+            out.append(f'inclination_tau={self.inclination_tau}: must be > 0')
+        if not self.gap_periods > 1.0:
+            out.append(f'gap_periods={self.gap_periods}: must be > 1')
+        c = self.calibration
+        if not c.duration > 0.0:
+            out.append(f'calibration_duration={c.duration}: must be > 0')
+        for name in ('gyro_std_max', 'accel_std_max', 'gyro_bias_max', 'accel_bias_max'):
+            if not getattr(c, name) > 0.0:
+                out.append(f'calibration_{name}={getattr(c, name)}: must be > 0')
+        return out
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The attitude after one accepted sample.
+
+    Attributes
+    ----------
+    stamp : float
+        The input stamp, s.
+    rotation : ndarray, shape (3, 3)
+        ``F_T_S``.
+    theta, phi, alpha, beta : float
+        Fig. 6.1 tilt/azimuth and gimbal angles (for the homokinetic joint and
+        free motion: the gimbal that points the table axis the same way), rad.
+    angular_velocity : ndarray, shape (3,)
+        Bias-corrected ``S w``, rad/s.
+    specific_force : ndarray, shape (3,)
+        Bias-corrected accelerometer sample, m/s^2.
+    status : int
+        OR of the ``tvc_interfaces/Attitude`` STATUS_* flags.
+    """
+
+    stamp: float
+    rotation: np.ndarray
+    theta: float
+    phi: float
+    alpha: float
+    beta: float
+    angular_velocity: np.ndarray
+    specific_force: np.ndarray
+    status: int
+
+
+@dataclass
+class Counters:
+    """Diagnostics counters (samples since start)."""
+
+    accepted: int = 0
+    non_finite: int = 0
+    out_of_order: int = 0
+    duplicate: int = 0
+    gaps: int = 0
+    accel_saturated: int = 0
+    accel_rejected: int = 0
+    calibration_refused: int = 0
+
+
+class AttitudeEstimator:
+    """IMU samples in, attitude out (see the module docstring).
+
+    Parameters
+    ----------
+    platform : Platform
+        Gives the IMU height, |g|, the DAQ period and the accelerometer range.
+    config : EstimatorConfig
+        Validated choices (``ValueError`` lists every error otherwise).
+    """
+
+    def __init__(self, platform: Platform, config: EstimatorConfig):
+        errors = config.errors()
+        if errors:
+            raise ValueError('; '.join(errors))
+        self.platform = platform
+        self.config = config
+        geo = platform.geometry
+        imu = platform.sensors.imu
+        self.gravity = float(np.linalg.norm(geo.gravity))
+        self.height = geo.imu_lower_height if config.imu == 'lower' else geo.imu_upper_height
+        lsb = 2.0 * imu.accel_range / 2 ** imu.bits
+        self.accel_limit = imu.accel_range - 2.0 * lsb
+        self.unconstrained = config.filter == 'inclination'
+        self.filter = self._make_filter()
+        expected = None if self.unconstrained else -geo.gravity   # [0, 0, +g] at the vertical
+        self.calibrator = RestCalibrator(config.calibration, expected)
+        self.counters = Counters()
+        self.gyro_bias = np.zeros(3)
+        self.accel_bias = np.zeros(3)
+        self.calibrated = False
+        self.refused = False
+        self.last_refusal = ''
+        self._last_stamp: float | None = None
+        self._periods: collections.deque[float] = collections.deque(maxlen=_PERIOD_HISTORY)
+        self._started = False
+
+    def _make_filter(self) -> ComplementaryFilter | MahonyFilter | InclinationFilter:
+        c = self.config
+        if c.filter == 'complementary':
+            return ComplementaryFilter(c.joint, c.weight, self.platform.daq.period)
+        if c.filter == 'inclination':
+            return InclinationFilter(c.inclination_kp, c.inclination_ki, c.inclination_tau,
+                                     bias_limit=c.calibration.gyro_bias_max)
+        return MahonyFilter(c.joint, c.mahony_kp, c.mahony_ki, self.gravity, c.accel_gate, self.height,
+                            bias_limit=c.calibration.gyro_bias_max)
+
+    def retune(self, **values: float) -> None:
+        """Change tuning values at run time (any of :data:`TUNABLE`); invalid values raise ValueError."""
+        unknown = sorted(set(values) - set(TUNABLE))
+        if unknown:
+            raise ValueError(f'{unknown[0]} cannot be changed at run time')
+        trial = dataclasses.replace(self.config, **values)
+        errors = trial.errors()
+        if errors:
+            raise ValueError('; '.join(errors))
+        self.config = trial
+        c, f = trial, self.filter
+        if isinstance(f, ComplementaryFilter):
+            f.weight = c.weight
+        elif isinstance(f, MahonyFilter):
+            f.kp, f.ki, f.accel_gate = c.mahony_kp, c.mahony_ki, c.accel_gate
+        else:
+            f.kp, f.ki, f.tau = c.inclination_kp, c.inclination_ki, c.inclination_tau
+
+    @property
+    def period(self) -> float | None:
+        """Nominal sample period: median of the recent steps, s (None before two samples)."""
+        return float(np.median(self._periods)) if self._periods else None
+
+    def update(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> Estimate | None:
+        """Process one sample; None when it is rejected (non-finite, out of order, duplicate).
+
+        Parameters
+        ----------
+        stamp : float
+            Sample time, s.
+        gyro : ndarray, shape (3,)
+            Raw angular rate in S, rad/s.
+        accel : ndarray, shape (3,)
+            Raw specific force in S, m/s^2.
+        """
+        gyro = np.asarray(gyro, dtype=float)
+        accel = np.asarray(accel, dtype=float)
+        if not (math.isfinite(stamp) and np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))):
+            self.counters.non_finite += 1
+            return None
+        if self._last_stamp is not None and stamp <= self._last_stamp:
+            if stamp == self._last_stamp:
+                self.counters.duplicate += 1
+            else:
+                self.counters.out_of_order += 1
+            return None
+        dt = None if self._last_stamp is None else stamp - self._last_stamp
+        self._last_stamp = stamp
+        self.counters.accepted += 1
+        status = 0
+
+        saturated = bool(np.any(np.abs(accel) >= self.accel_limit))
+        if saturated:
+            self.counters.accel_saturated += 1
+            status |= Attitude.STATUS_ACCEL_SATURATED
+        gap = False
+        if dt is not None:
+            period = self.period
+            gap = period is not None and dt > self.config.gap_periods * period
+            self._periods.append(dt)
+            if gap:
+                self.counters.gaps += 1
+                status |= Attitude.STATUS_GYRO_ONLY
+
+        if not self.calibrated:
+            result = self.calibrator.add(stamp, gyro, accel, valid=not (saturated or gap))
+            if result is not None:
+                self._finish_calibration(result)
+                if result.accepted:
+                    return self._estimate(stamp, gyro - self.gyro_bias, accel, status)
+
+        omega = gyro - self.gyro_bias
+        force = accel - self.accel_bias
+        if not self._started:
+            self.filter.initialise(force if not saturated else -self.platform.geometry.gravity)
+            self._started = True
+        else:
+            usable = not (saturated or gap)
+            self.filter.update(dt, omega, force if usable else None)
+            if not self.filter.accel_used:
+                self.counters.accel_rejected += 1
+                status |= Attitude.STATUS_ACCEL_REJECTED
+            omega = self.filter.angular_velocity
+        return self._estimate(stamp, omega, accel, status)
+
+    def _finish_calibration(self, result: CalibrationResult) -> None:
+        if not result.accepted:
+            self.refused = True
+            self.last_refusal = result.reason
+            self.counters.calibration_refused += 1
+            return
+        self.calibrated = True
+        self.gyro_bias = result.gyro_bias
+        self.accel_bias = result.accel_bias
+        # At rest the bias-corrected mean specific force is exactly the
+        # expected one (the vertical) for the joints; free motion starts from
+        # the tilt of the mean sample.
+        self.filter.initialise(result.mean_specific_force - result.accel_bias)
+        self._started = True
+
+    def _estimate(self, stamp: float, omega: np.ndarray, accel: np.ndarray, status: int) -> Estimate:
+        if self.calibrated:
+            status |= Attitude.STATUS_CALIBRATED
+        else:
+            status |= Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
+            if self.refused:
+                status |= Attitude.STATUS_MOVING_AT_START
+        r = self.filter.rotation
+        axis = r[:, 2]
+        theta, phi = theta_phi_from_axis(axis)
+        q = self.filter.coordinates(r)
+        if self.config.filter != 'inclination' and self.config.joint == 'gimbaled':
+            alpha, beta = float(q[0]), float(q[1])
+        else:
+            alpha, beta = gimbal_angles_from_axis(axis)
+        return Estimate(stamp, r.copy(), theta, phi, alpha, beta, np.array(omega, dtype=float),
+                        accel - self.accel_bias, status)
