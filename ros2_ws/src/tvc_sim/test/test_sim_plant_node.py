@@ -105,7 +105,7 @@ class Rig:
 
     def _on_truth(self, msg):
         self.truth.append(msg)
-        k = round(stamp_s(msg) / PERIOD)
+        k = len(self.truth) - 1          # index of the set (stamps are wall times in realtime)
         if k <= self.answer_until:
             self.send(msg.header.stamp, k)
 
@@ -212,3 +212,22 @@ def test_invalid_parameters_are_refused(node_factory):
     assert not res[0].successful                       # read-only
     assert node.set_parameters([Parameter('command_timeout', value=0.5)])[0].successful
     assert node.command_timeout == 0.5
+
+
+def test_realtime_watchdog_nulls_the_valves_when_the_controller_stops(node_factory, executor):
+    rig = Rig(node_factory, executor, mode='realtime')
+    rig.answer_until = 10
+    rig.target = lambda k: 120 * VALVE.step_angle
+    # answer steps 0..10, then fall silent: the controller "is killed"
+    assert rig.spin_until(lambda: len(rig.truth) >= 25, timeout=10.0)
+    plant = rig.plant
+    spool = np.array([m.spool_angle[0] for m in rig.truth])
+    assert np.max(spool) > 0.1 and spool[-1] == 0.0
+    # the valves were sent to null at most two periods after the last answered set's period
+    assert plant.null_time is not None and plant.null_time <= (10 + 2) * PERIOD + 1e-9
+    assert plant.stats['missed'] >= 2
+    for s in plant.spools:
+        assert trajectory_violations(s.plans, VALVE) == []
+    # stamps: one set per period on the node clock, exactly one period apart
+    ns = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in rig.truth]
+    assert set(np.diff(ns)) == {round(PERIOD * 1e9)}

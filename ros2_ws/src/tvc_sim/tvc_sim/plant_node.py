@@ -137,6 +137,8 @@ class PlantNode(Node):
         self._pending: ValveCommand | None = None    # realtime: command answering set `step`
         self._periods_without_command = 0
         self._published_stamp_ns = 0
+        self._rt_origin_ns = 0
+        self.null_time = None          # sim time the valves were last sent to null (fail-safe), s
         self._start_wall = time.monotonic()
 
         self._pub_imu = {n: self.create_publisher(Imu, f'imu/{n}/data_raw', qos_profile_sensor_data)
@@ -314,12 +316,16 @@ class PlantNode(Node):
             return None
         return motions
 
+    def _null(self, t0: float) -> None:
+        """Fail-safe: both valves back to null from sim time t0 (s), within the drive limits."""
+        self.null_time = t0
+        for s in self.spools:
+            s.retarget(t0, 0.0)
+
     def _apply(self, msg: ValveCommand | None, t0: float) -> bool:
-        """Execute ``msg`` from sim time t0 (s); None or invalid -> valves to null. True if executed."""
+        """Execute ``msg`` from sim time t0 (s); False (nothing changed) when None or rejected."""
         motions = self._motions(msg) if msg is not None else None
         if motions is None:
-            for s in self.spools:
-                s.retarget(t0, 0.0)
             return False
         for s, m in zip(self.spools, motions):
             if s.is_continuous(t0, m):
@@ -346,7 +352,8 @@ class PlantNode(Node):
     def _advance_lockstep(self, msg: ValveCommand | None) -> None:
         start = time.perf_counter()
         t0 = self.t_ns(self.step) * 1e-9
-        self._apply(msg, t0)
+        if not self._apply(msg, t0):
+            self._null(t0)
         self._integrate(t0)
         self.step += 1
         self.stats['steps'] += 1
@@ -355,11 +362,18 @@ class PlantNode(Node):
         self._await_command()
 
     def _on_tick(self) -> None:
-        """Realtime: advance one period with the latest command; watchdog to null."""
+        """Realtime: advance one period with the latest command; watchdog to null.
+
+        Set k is stamped ``origin + k * period`` on the node clock (origin: the
+        first tick), the nominal time of its tick: the timer does not drift, and
+        planners that time their profiles from the stamps then agree exactly
+        with the plant's own period.
+        """
         start = time.perf_counter()
         if not self._started:
             self._started = True
-            self._publish_set(self.get_clock().now().nanoseconds)
+            self._rt_origin_ns = self.get_clock().now().nanoseconds
+            self._publish_set(self._rt_origin_ns)
             return
         t0 = self.t_ns(self.step) * 1e-9
         msg, self._pending = self._pending, None
@@ -367,17 +381,15 @@ class PlantNode(Node):
             self._periods_without_command = 0
         else:
             self._periods_without_command += 1
+            self.stats['missed'] += 1
             if self._periods_without_command == self.watchdog_periods:
-                self.stats['missed'] += 1
                 self.get_logger().warn(f'no valid valves/command for {self.watchdog_periods} periods: '
                                        'valves to null', throttle_duration_sec=1.0)
-            if self._periods_without_command >= self.watchdog_periods:
-                for s in self.spools:
-                    s.retarget(t0, 0.0)
+                self._null(t0)
         self._integrate(t0)
         self.step += 1
         self.stats['steps'] += 1
-        self._publish_set(self.get_clock().now().nanoseconds)
+        self._publish_set(self._rt_origin_ns + self.t_ns(self.step))
         self.compute_times.append(time.perf_counter() - start)
         if self._last_step is not None and self.step >= self._last_step:
             self._finish()

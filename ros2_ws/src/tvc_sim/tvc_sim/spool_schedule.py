@@ -25,8 +25,10 @@ from tvc_model.params import Valve
 from tvc_model.stepper import SpoolMotion, StepperPlanner
 
 #: A profile starts "where the spool is" within these tolerances (rad, rad/s):
-#: 1e-6 rad is 1/1000 of a micro-step; 1e-3 rad/s is 0.6 us of full acceleration.
-START_ANGLE_TOLERANCE = 1e-6
+#: 1e-5 rad is 1/125 of a micro-step, 1e-3 rad/s is 0.6 us of full acceleration.
+#: They cover planners that time profiles with float seconds of wall-clock
+#: stamps (resolution 0.24 us near 1.8e9 s: 5e-6 rad at 21 rad/s).
+START_ANGLE_TOLERANCE = 1e-5
 START_VELOCITY_TOLERANCE = 1e-3
 
 
