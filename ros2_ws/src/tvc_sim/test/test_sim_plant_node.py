@@ -22,51 +22,6 @@ VALVE = PLATFORM.valve
 PERIOD = PLATFORM.daq.period
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
-try:
-    from tvc_sim.plant_model import PlantModel as _RealPlant  # noqa: F401
-    PLANT_FACTORY = None          # the node's default: the real PlantModel
-except ImportError:               # sim-dynamics not landed yet: a stand-in with the contract's API
-    from types import SimpleNamespace
-
-    from tvc_model.kinematics import PlatformKinematics
-
-    class _FakePlant:
-        """qd = spool rate gain * spool angle; records the spool it was driven with."""
-
-        def __init__(self, platform, joint, load, fluid):
-            self.kin = PlatformKinematics(platform, joint)
-            self.q, self.qd, self.t, self.spool = np.zeros(2), np.zeros(2), 0.0, np.zeros(2)
-            self.state = self._state()
-
-        def reset(self, q=None, qd=None):
-            self.q = np.zeros(2) if q is None else np.asarray(q, float)
-            self.qd = np.zeros(2) if qd is None else np.asarray(qd, float)
-            self.state = self._state()
-
-        def advance(self, duration, spool):
-            for tau in np.linspace(0.0, duration, 11)[1:]:
-                self.spool = np.asarray(spool(tau), float)
-                self.qd = 0.5 * self.spool
-                self.q = self.q + self.qd * duration / 10
-            self.t += duration
-            self.state = self._state()
-            return self.state
-
-        def _state(self):
-            r = self.kin.joint.rotation(self.q)
-            act = self.kin.actuators(self.q)
-            return SimpleNamespace(
-                t=self.t, q=self.q, qd=self.qd, qdd=np.zeros(2), rotation=r,
-                omega=self.kin.angular_velocity(self.q, self.qd), omega_dot=np.zeros(3),
-                theta=0.0, phi=0.0, alpha=self.q[0], beta=self.q[1], spin_rate=0.0,
-                lengths=act.length, velocities=act.jacobian @ self.qd, forces=np.array([10.0, -10.0]),
-                friction=np.zeros(2), pressure_a=np.array([5e5, 5e5]), pressure_b=np.array([6e5, 6e5]),
-                supply_pressure=15e5, spool=self.spool.copy(), at_end_stop=np.array([False, False]),
-                base_moment_z=0.0, kinetic_energy=0.0, potential_energy=0.0,
-                table_centre=self.kin.table_centre(self.q))
-
-    PLANT_FACTORY = _FakePlant
-
 SENSOR_TOPICS = {'imu/lower/data_raw': Imu, 'imu/upper/data_raw': Imu,
                  'gimbal/joint_states': JointState, 'actuators/state': ActuatorState}
 
@@ -100,7 +55,7 @@ class Rig:
         self.sent: list[ValveCommand] = []
         params = dict(command_timeout=5.0, seed=7)
         params.update(plant_params)
-        self.plant = node_factory(PlantNode, plant_factory=PLANT_FACTORY, parameter_overrides=[
+        self.plant = node_factory(PlantNode, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
 
     def _on_truth(self, msg):
@@ -200,12 +155,10 @@ def test_infeasible_profile_is_rejected_and_treated_as_missing(node_factory, exe
 
 def test_invalid_parameters_are_refused(node_factory):
     with pytest.raises(ValueError, match='joint'):
-        node_factory(PlantNode, plant_factory=PLANT_FACTORY,
-                     parameter_overrides=[Parameter('joint', value='spherical')])
+        node_factory(PlantNode, parameter_overrides=[Parameter('joint', value='spherical')])
     with pytest.raises(ValueError, match='use_sim_time'):
-        node_factory(PlantNode, plant_factory=PLANT_FACTORY,
-                     parameter_overrides=[Parameter('use_sim_time', value=True)])
-    node = node_factory(PlantNode, plant_factory=PLANT_FACTORY)
+        node_factory(PlantNode, parameter_overrides=[Parameter('use_sim_time', value=True)])
+    node = node_factory(PlantNode)
     res = node.set_parameters([Parameter('command_timeout', value=-1.0)])
     assert not res[0].successful
     res = node.set_parameters([Parameter('joint', value='homokinetic')])

@@ -48,22 +48,17 @@ from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import ParameterError, load_platform
 from tvc_model.rotations import quaternion_from_matrix
 from tvc_model.stepper import SpoolMotion
+from tvc_sim.plant_model import FLUIDS, PlantModel
 from tvc_sim.sensors import IMU_NAMES, SensorModel
 from tvc_sim.spool_schedule import SpoolSchedule
 
 MODES = ('lockstep', 'realtime')
-FLUIDS = ('incompressible', 'compressible')
 JOINT_NAMES = ['gimbal_alpha_joint', 'gimbal_beta_joint']
 IMU_FRAMES = {'lower': 'imu_lower_link', 'upper': 'imu_upper_link'}
 BASE_FRAME = 'base_link'
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 #: compute times kept for the statistics (about 80 s at 50 Hz)
 COMPUTE_WINDOW = 4096
-
-
-def _default_plant_factory(platform, joint, load, fluid):
-    from tvc_sim.plant_model import PlantModel
-    return PlantModel(platform, joint, load, fluid)
 
 
 def _stamp(ns: int) -> Time:
@@ -118,7 +113,7 @@ class PlantNode(Node):
         if not self.kinematics.within_stroke(self.kinematics.lengths(q0)):
             raise ValueError(f'initial_theta/initial_phi ({p["initial_theta"]}, {p["initial_phi"]}) rad '
                              'put an actuator beyond its stroke')
-        factory = plant_factory or _default_plant_factory
+        factory = plant_factory or PlantModel
         self.model = factory(self.platform, self.joint, p['load'], p['fluid'])
         self.model.reset(q=np.asarray(q0, float), qd=np.zeros(2))
         self.sensors = SensorModel(self.platform, p['seed'], self.joint)
