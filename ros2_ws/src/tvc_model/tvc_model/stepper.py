@@ -548,6 +548,15 @@ def envelope_corners(valve: Valve) -> dict[str, float]:
         (above it, the swing is limited by the acceleration and the dwell);
     ``motion``
         highest frequency at which the spool still swings by one step.
+
+    With the platform's valve: 11.506 Hz, 15.354 Hz and 60.49 Hz.  The thesis
+    (sec. 4.2) gives 11.5, 15.4 and 76.9 Hz.  The first two agree; they are
+    ``1 / (2 (dwell + D/v + v/a))`` with D the full 28.8 deg swing, and
+    ``1 / (2 (dwell + 2 v/a))`` = 15.366 Hz for a continuous swing (15.354 Hz
+    with whole steps: the swing must exceed v^2/a = 217.6 steps to cruise).
+    76.9 Hz is ``1 / (2 dwell)``, where a vanishing swing would need no time
+    to move; the smallest real swing is one 0.072 deg step, which takes
+    ``2 sqrt(step / a)`` = 1.77 ms on top of the dwell, hence 60.49 Hz.
     """
     def cruises(f: float) -> bool:
         _, motion = periodic_swing(valve, f)
