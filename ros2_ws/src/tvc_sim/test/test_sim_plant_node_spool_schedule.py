@@ -53,6 +53,8 @@ def test_return_to_null_from_motion_respects_every_drive_limit(cut):
     # sampled speed never exceeds the cap
     ts = np.linspace(0.0, end, 4001)
     v = np.array([sched.state(t)[1] for t in ts])
+    # the vectorised angle() the integrator uses agrees with the pointwise state()
+    np.testing.assert_array_equal(sched.angle(ts), [sched.state(t)[0] for t in ts])
     assert np.max(np.abs(v)) <= VALVE.max_velocity * (1 + 1e-9)
 
 

@@ -61,9 +61,13 @@ class SpoolSchedule:
         tt = np.asarray(t, dtype=float)
         if tt.ndim == 0:
             return self.state(float(tt))[0]
+        starts = np.array([start for start, _ in self._entries])
+        active = np.maximum(np.searchsorted(starts, tt, side='right') - 1, 0)
         out = np.empty(tt.shape)
-        for i, ti in np.ndenumerate(tt):
-            out[i] = self.state(float(ti))[0]
+        for k in np.unique(active):
+            sel = active == k
+            start, motion = self._entries[k]
+            out[sel] = motion.state(tt[sel] - start)[0]
         return out
 
     @property

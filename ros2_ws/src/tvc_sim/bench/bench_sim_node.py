@@ -1,0 +1,104 @@
+"""Compute time of the plant node per 20 ms period, in lock-step against an in-process loop.
+
+A responder node closes the loop the way the graph does (decentralized P on the
+actuator lengths, kp = 1e5 units/m, sec. 5.2, on the ground truth; spool
+motions planned by tvc_model.stepper.StepperPlanner) while the table follows
+the circle theta = 10 deg, phi = pi t (sec. 6.1).  The figure is the time the
+plant spends per step inside the node (apply the command, integrate one
+period, sample the sensors, publish), not the round trip.
+
+Prints ``plant_node_step_compute_p50``, ``..._p99`` (ms) and the lock-step
+real-time factor of the whole in-process loop.
+"""
+
+import math
+import os
+import time
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from tvc_interfaces.msg import GroundTruth, SpoolProfile, ValveCommand
+
+from tvc_model.kinematics import PlatformKinematics
+from tvc_model.params import load_platform
+from tvc_model.stepper import StepperPlanner
+from tvc_sim.plant_node import PlantNode
+
+SIM_SECONDS = 5.0
+THETA = math.radians(10.0)
+KP = 1.0e5          # output units per metre (sec. 5.2)
+
+
+class Responder(Node):
+    def __init__(self, platform, joint, **kwargs):
+        super().__init__('bench_responder', **kwargs)
+        self.kin = PlatformKinematics(platform, joint)
+        self.valve = platform.valve
+        self.planners = [StepperPlanner(platform.valve) for _ in range(2)]
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = self.create_publisher(ValveCommand, 'valves/command', qos)
+        self.create_subscription(GroundTruth, 'sim/ground_truth', self.on_truth, qos)
+
+    def on_truth(self, gt):
+        t = gt.header.stamp.sec + gt.header.stamp.nanosec * 1e-9
+        desired = self.kin.lengths_for(THETA * min(1.0, t), math.pi * t)
+        u = np.clip(KP * (desired - np.array(gt.actuator_length)), -self.valve.output_full_scale,
+                    self.valve.output_full_scale)
+        cmd = ValveCommand()
+        cmd.header.stamp = gt.header.stamp
+        cmd.step = round(t / 0.02)
+        cmd.valves = []
+        for planner, ui in zip(self.planners, u):
+            m = planner.plan(t, ui * self.valve.rad_per_output_unit)
+            cmd.valves.append(SpoolProfile(start_angle=m.start_angle, start_velocity=m.start_velocity,
+                                           target_angle=m.target_angle, durations=list(m.durations),
+                                           accelerations=list(m.accelerations)))
+        self.pub.publish(cmd)
+
+
+def run(joint: str, fluid: str) -> tuple[np.ndarray, float, dict]:
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ.get('TVC_BENCH_DOMAIN', '77')))
+    try:
+        platform = load_platform()
+        ex = SingleThreadedExecutor(context=ctx)
+        responder = Responder(platform, joint, context=ctx)
+        plant = PlantNode(context=ctx, parameter_overrides=[
+            Parameter('joint', value=joint), Parameter('fluid', value=fluid),
+            Parameter('duration', value=SIM_SECONDS), Parameter('command_timeout', value=2.0)])
+        ex.add_node(responder)
+        ex.add_node(plant)
+        t0 = time.monotonic()
+        while not plant.finished and time.monotonic() - t0 < 50.0:
+            ex.spin_once(timeout_sec=0.05)
+        wall = time.monotonic() - t0
+        times = np.fromiter(plant.compute_times, float)
+        stats = dict(plant.stats)
+        sim = plant.step * plant.period
+        ex.remove_node(plant)
+        ex.remove_node(responder)
+        plant.destroy_node()
+        responder.destroy_node()
+        ex.shutdown()
+        return times, sim / wall, stats
+    finally:
+        ctx.try_shutdown()
+
+
+def main():
+    times, rtf, stats = run('gimbaled', 'incompressible')
+    if stats['missed'] or stats['rejected'] or stats['resynchronised']:
+        print(f'# warning: {stats}')
+    print(f'plant_node_step_compute_p50: {np.percentile(times, 50) * 1e3:.3f} ms')
+    print(f'plant_node_step_compute_p99: {np.percentile(times, 99) * 1e3:.3f} ms')
+    print(f'plant_node_lockstep_loop_rtf: {rtf:.2f} x')
+
+
+if __name__ == '__main__':
+    main()
