@@ -36,6 +36,7 @@ from .static_load import StaticLoad
 
 _GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
                 'model_based': ('kp', 'ki', 'windup_limit')}
+_STAMP_TOLERANCE = 1.0e-6   # s: an input exactly stale_periods periods old is still fresh (float rounding)
 _REBUILD = {'controller', 'output_limit', 'load'} | {f'{k}.{g}' for k, gs in _GAIN_PARAMS.items() for g in gs}
 
 
@@ -169,10 +170,10 @@ class ControllerNode(Node):
             status, why = ValveDemand.STATUS_INVALID_INPUT, self._setpoint_invalid
         elif sp is None:
             status, why = ValveDemand.STATUS_NOT_READY, 'no setpoint received yet'
-        elif now is not None and now - stamp > limit:
+        elif now is not None and now - stamp > limit + _STAMP_TOLERANCE:
             status, why = ValveDemand.STATUS_STALE_FEEDBACK, \
                 f'attitude is {now - stamp:.3f} s old (limit {limit:.3f} s)'
-        elif now is not None and now - _seconds(sp.header.stamp) > limit:
+        elif now is not None and now - _seconds(sp.header.stamp) > limit + _STAMP_TOLERANCE:
             status, why = ValveDemand.STATUS_STALE_SETPOINT, \
                 f'setpoint is {now - _seconds(sp.header.stamp):.3f} s old (limit {limit:.3f} s)'
         if status != ValveDemand.STATUS_OK:
@@ -181,7 +182,7 @@ class ControllerNode(Node):
         if self._reset_pending:
             self._controller.reset()
             self._reset_pending = False
-        if not 0.0 < dt <= limit:           # first message, a repeated stamp, or after a gap
+        if not 0.0 < dt <= limit + _STAMP_TOLERANCE:           # first message, a repeated stamp, or after a gap
             dt = self._period
         error = desired.lengths - actual
         output = self._controller.update(error, dt, desired)
@@ -228,7 +229,7 @@ class ControllerNode(Node):
             self._started = now
         last = self._last_attitude if self._last_attitude is not None else self._started
         limit = self._stale_periods * self._period
-        if now - last > limit:
+        if now - last > limit + _STAMP_TOLERANCE:
             stamp = self.get_clock().now().to_msg()
             what = 'no attitude received' if self._last_attitude is None else 'no attitude'
             self._null(stamp, ValveDemand.STATUS_STALE_FEEDBACK,

@@ -1,0 +1,229 @@
+"""Node-level tests of ``tvc_control controller`` under sim time: publish inputs, assert the demand."""
+
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from tvc_control.controller_node import ControllerNode
+from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
+from tvc_model.hydraulics import ValveHydraulics
+from tvc_model.kinematics import PlatformKinematics
+from tvc_model.params import load_platform
+from tvc_model.rotations import gimbal_angles_from_axis, table_axis
+from tvc_testing.fixtures import spin_until
+
+PLATFORM = load_platform()
+PERIOD = PLATFORM.daq.period
+DEG = math.pi / 180.0
+
+
+def _time(msg, t):
+    msg.sec, msg.nanosec = int(t), int(round((t - int(t)) * 1e9))
+    return msg
+
+
+def _seconds(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class Rig:
+    """A controller node plus a probe node that drives /clock, attitude and setpoint."""
+
+    def __init__(self, node_factory, executor, **params):
+        overrides = [Parameter('use_sim_time', value=True)] + [Parameter(k, value=v) for k, v in params.items()]
+        self.node = node_factory(ControllerNode, parameter_overrides=overrides)
+        self.executor = executor
+        probe = node_factory('probe')
+        self.demands, self.diagnostics = [], []
+        probe.create_subscription(ValveDemand, 'valves/demand', self.demands.append, 10)
+        probe.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
+        self.clock = probe.create_publisher(Clock, '/clock', 10)
+        self.attitude = probe.create_publisher(Attitude, 'attitude', 10)
+        self.setpoint = probe.create_publisher(AttitudeSetpoint, 'attitude/setpoint', 10)
+        assert spin_until(executor, lambda: all(p.get_subscription_count() > 0
+                                                for p in (self.clock, self.attitude, self.setpoint))
+                          and self.node.count_subscribers('valves/demand') > 0)
+
+    def tick(self, t):
+        """Advance the sim clock to ``t`` and wait until the node sees it."""
+        self.clock.publish(Clock(clock=_time(Clock().clock, t)))
+        assert spin_until(self.executor, lambda: abs(self.node.get_clock().now().nanoseconds * 1e-9 - t) < 1e-6)
+
+    def send_setpoint(self, t, theta, phi, theta_rate=0.0, phi_rate=0.0):
+        msg = AttitudeSetpoint(theta=theta, phi=phi, theta_rate=theta_rate, phi_rate=phi_rate)
+        _time(msg.header.stamp, t)
+        before = self.node.counts['rejected_setpoint']
+        self.setpoint.publish(msg)
+        # the node keeps the latest valid setpoint or counts a rejection
+        spin_until(self.executor, lambda: self.node._setpoint is msg or self.node._setpoint is not None
+                   and self.node._setpoint.header.stamp == msg.header.stamp
+                   or self.node.counts['rejected_setpoint'] > before, timeout=3.0)
+
+    def send_attitude(self, t, theta, phi):
+        alpha, beta = gimbal_angles_from_axis(table_axis(theta, phi))
+        msg = Attitude(theta=theta, phi=phi, alpha=alpha, beta=beta)
+        _time(msg.header.stamp, t)
+        n = len(self.demands)
+        self.attitude.publish(msg)
+        assert spin_until(self.executor, lambda: any(abs(_seconds(d.header.stamp) - t) < 1e-9
+                                                     for d in self.demands[n:]), timeout=3.0)
+        return [d for d in self.demands[n:] if abs(_seconds(d.header.stamp) - t) < 1e-9][-1]
+
+
+def _expected_lengths(theta_d, phi_d, theta_a, phi_a, joint='gimbaled'):
+    kin = PlatformKinematics(PLATFORM, joint)
+    return kin.lengths_for(theta_d, phi_d), kin.lengths_for(theta_a, phi_a)
+
+
+def test_p_demand_from_attitude_and_setpoint(node_factory, executor):
+    rig = Rig(node_factory, executor, controller='p')
+    rig.tick(10.0)
+    rig.send_setpoint(10.0, 1.0 * DEG, 0.0)
+    d = rig.send_attitude(10.0, 0.5 * DEG, 0.3)
+    ld, la = _expected_lengths(1.0 * DEG, 0.0, 0.5 * DEG, 0.3)
+    assert d.status == ValveDemand.STATUS_OK and d.reason == ''
+    np.testing.assert_allclose(d.length_desired, ld, atol=1e-12)
+    np.testing.assert_allclose(d.length_actual, la, atol=1e-12)
+    np.testing.assert_allclose(d.length_error, ld - la, atol=1e-12)
+    expected = np.clip(1.0e5 * (ld - la), -200, 200)                           # sec. 5.2
+    assert np.all(np.abs(expected) < 200)
+    np.testing.assert_allclose(d.output, expected, rtol=1e-9)
+    np.testing.assert_allclose(d.spool_angle, expected * PLATFORM.valve.rad_per_output_unit, rtol=1e-9)
+    assert list(d.saturated) == [False, False]
+    # a large error saturates at 200 units = 14.4 deg
+    rig.tick(10.02)
+    rig.send_setpoint(10.02, 15.0 * DEG, 0.0)
+    d = rig.send_attitude(10.02, 0.0, 0.0)
+    assert d.status == ValveDemand.STATUS_OK
+    # tilting towards -y (phi = 0) shortens HA2 (mounted at -y): full retraction
+    assert d.length_error[1] < -2e-3
+    assert d.output[1] == pytest.approx(-200.0) and d.saturated[1]
+    assert d.spool_angle[1] == pytest.approx(-14.4 * DEG)
+
+
+def test_homokinetic_uses_theta_phi(node_factory, executor):
+    rig = Rig(node_factory, executor, controller='pi', joint='homokinetic')
+    rig.tick(1.0)
+    rig.send_setpoint(1.0, 1.2 * DEG, 1.0)
+    d = rig.send_attitude(1.0, 1.0 * DEG, 1.05)
+    ld, la = _expected_lengths(1.2 * DEG, 1.0, 1.0 * DEG, 1.05, 'homokinetic')
+    np.testing.assert_allclose(d.length_actual, la, atol=1e-12)
+    assert not any(d.saturated)
+    np.testing.assert_allclose(d.output, 1.5e5 * (ld - la) + 2.0e3 * (ld - la) * PERIOD, rtol=1e-9)
+
+
+def test_model_based_demand_includes_the_valve_feedforward(node_factory, executor):
+    rig = Rig(node_factory, executor, controller='model_based', load='load2')
+    rig.tick(3.0)
+    rig.send_setpoint(3.0, 10.0 * DEG, 0.5, 0.0, math.pi)
+    d = rig.send_attitude(3.0, 10.0 * DEG, 0.5)
+    assert d.status == ValveDemand.STATUS_OK
+    np.testing.assert_allclose(d.length_error, 0.0, atol=1e-12)
+    # zero error: the demand is the feedforward alone; check it against the valve model directly
+    kin = PlatformKinematics(PLATFORM, 'gimbaled')
+    q = kin.joint.from_theta_phi(10.0 * DEG, 0.5)
+    h = 1e-6
+    rates = (kin.lengths_for(10 * DEG, 0.5 + h * math.pi) - kin.lengths_for(10 * DEG, 0.5 - h * math.pi)) / (2 * h)
+    hyd = ValveHydraulics(PLATFORM)
+    assert all(abs(u) > 5 for u in d.output)
+    for i in range(2):
+        theta_v = d.spool_angle[i]
+        speed = hyd.steady_speed(theta_v, rig.node._controller.static_load.actuator_forces(q)[i])
+        assert speed == pytest.approx(rates[i], rel=1e-5)
+    assert kin.within_stroke(d.length_desired)
+
+
+def test_stale_setpoint_gives_a_null_demand_with_the_reason(node_factory, executor):
+    rig = Rig(node_factory, executor, controller='p', stale_periods=3)
+    rig.tick(5.0)
+    rig.send_setpoint(5.0, 2.0 * DEG, 0.0)
+    assert rig.send_attitude(5.0, 0.0, 0.0).status == ValveDemand.STATUS_OK
+    status = []
+    for k in range(1, 6):                           # attitudes keep coming, the setpoint stops
+        t = 5.0 + k * PERIOD
+        rig.tick(t)
+        status.append(rig.send_attitude(t, 0.0, 0.0))
+    assert [d.status for d in status[:3]] == [ValveDemand.STATUS_OK] * 3
+    last = status[-1]
+    assert last.status == ValveDemand.STATUS_STALE_SETPOINT
+    assert list(last.output) == [0.0, 0.0] and list(last.spool_angle) == [0.0, 0.0]
+    assert 'setpoint' in last.reason and 'old' in last.reason
+
+
+def test_stale_feedback_gives_a_null_demand(node_factory, executor):
+    rig = Rig(node_factory, executor, controller='pi', stale_periods=3)
+    rig.tick(5.0)
+    rig.send_setpoint(5.0, 2.0 * DEG, 0.0)
+    assert rig.send_attitude(5.0, 0.0, 0.0).status == ValveDemand.STATUS_OK
+    # an attitude that arrives too late: null demand with its own stamp
+    rig.tick(5.2)
+    rig.send_setpoint(5.2, 2.0 * DEG, 0.0)
+    late = rig.send_attitude(5.1, 0.0, 0.0)
+    assert late.status == ValveDemand.STATUS_STALE_FEEDBACK and 'attitude' in late.reason
+    assert list(late.output) == [0.0, 0.0]
+    # no attitude at all: the watchdog publishes null demands stamped with the node clock
+    n = len(rig.demands)
+    for k in range(1, 6):
+        rig.tick(5.2 + k * PERIOD)
+    assert spin_until(executor, lambda: any(d.status == ValveDemand.STATUS_STALE_FEEDBACK
+                                            for d in rig.demands[n:]), timeout=3.0)
+    watchdog = [d for d in rig.demands[n:] if d.status == ValveDemand.STATUS_STALE_FEEDBACK][-1]
+    assert 'no attitude' in watchdog.reason and list(watchdog.output) == [0.0, 0.0]
+
+
+def test_nan_inputs_are_rejected_and_counted(node_factory, executor):
+    rig = Rig(node_factory, executor, controller='p')
+    rig.tick(2.0)
+    rig.send_setpoint(2.0, 1.0 * DEG, 0.0)
+    bad = Attitude(theta=math.nan, phi=0.0, alpha=0.0, beta=0.0)
+    _time(bad.header.stamp, 2.0)
+    rig.attitude.publish(bad)
+    assert spin_until(executor, lambda: rig.demands and rig.demands[-1].status == ValveDemand.STATUS_INVALID_INPUT)
+    assert rig.node.counts['rejected_attitude'] == 1 and list(rig.demands[-1].output) == [0.0, 0.0]
+    assert 'non-finite' in rig.demands[-1].reason
+    rig.tick(2.02)
+    rig.send_setpoint(2.02, math.inf, 0.0)
+    assert rig.node.counts['rejected_setpoint'] == 1
+    d = rig.send_attitude(2.02, 0.0, 0.0)
+    assert d.status == ValveDemand.STATUS_INVALID_INPUT and list(d.output) == [0.0, 0.0]
+    rig.tick(2.04)
+    rig.send_setpoint(2.04, 1.0 * DEG, 0.0)        # a valid setpoint recovers
+    assert rig.send_attitude(2.04, 0.0, 0.0).status == ValveDemand.STATUS_OK
+    # counts reach /diagnostics (1 Hz on the node clock)
+    rig.diagnostics.clear()
+    rig.tick(3.5)
+    assert spin_until(executor, lambda: bool(rig.diagnostics), timeout=3.0)
+    values = {kv.key: kv.value for kv in rig.diagnostics[-1].status[0].values}
+    assert values['rejected_attitude'] == '1' and values['rejected_setpoint'] == '1'
+    assert values['controller'] == 'p'
+
+
+def test_no_setpoint_yet_is_not_ready(node_factory, executor):
+    rig = Rig(node_factory, executor)
+    rig.tick(1.0)
+    d = rig.send_attitude(1.0, 0.0, 0.0)
+    assert d.status == ValveDemand.STATUS_NOT_READY and list(d.output) == [0.0, 0.0]
+    assert all(math.isfinite(v) for v in d.length_actual)
+
+
+def test_invalid_gains_at_start_up_and_on_change(node_factory):
+    with pytest.raises(InvalidParameterValueException, match='p.kp'):
+        node_factory(ControllerNode, parameter_overrides=[Parameter('p.kp', value=-1.0)])
+    with pytest.raises(ValueError, match="controller 'pd' unknown"):
+        node_factory(ControllerNode, parameter_overrides=[Parameter('controller', value='pd')])
+    with pytest.raises(ValueError, match='load'):
+        node_factory(ControllerNode, parameter_overrides=[Parameter('load', value='load9')])
+    node = node_factory(ControllerNode, parameter_overrides=[Parameter('controller', value='pi')])
+    nan = node.set_parameters([Parameter('pi.ki', value=math.nan)])[0]
+    assert not nan.successful
+    over = node.set_parameters([Parameter('output_limit', value=500.0)])[0]   # beyond the valve stroke
+    assert not over.successful
+    bad_kind = node.set_parameters([Parameter('controller', value='lqr')])[0]
+    assert not bad_kind.successful and 'lqr' in bad_kind.reason
+    ok = node.set_parameters([Parameter('pi.ki', value=0.0), Parameter('controller', value='pi')])[0]
+    assert ok.successful and node._controller.ki == 0.0
