@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import linprog
 
 from tvc_model.params import load_platform
 from tvc_model.stepper import (SpoolMotion, StepperPlanner, envelope_corners, max_steps,
@@ -187,6 +188,57 @@ def test_plan_rejects_time_going_back_and_non_finite_input():
         planner.plan(1.5, math.inf)
     with pytest.raises(ValueError):
         planner.plan(math.nan, 0.1)
+
+
+def lp_min_time(p0, v0, goal, n=80):
+    """Minimum time to rest at ``goal`` over motions of n equal constant-acceleration pieces.
+
+    Independent reference: linear-programming feasibility (scipy HiGHS) of the
+    speed, acceleration and stroke limits, bisected on the horizon.  No
+    reversal dwell: for a motion that must reverse, the dwell comes on top.
+    Every such motion is feasible, so the true optimum is never slower.
+    """
+    def feasible(horizon):
+        dt = horizon / n
+        k = np.arange(1, n + 1)[:, None]
+        j = np.arange(n)[None, :]
+        mv = dt * (j < k)                                   # v_k - v0 per unit acceleration
+        mp = dt * dt * np.where(j < k, k - j - 0.5, 0.0)    # p_k - p0 - v0 k dt
+        pv = np.full(n, v0)
+        pp = p0 + v0 * dt * np.arange(1, n + 1)
+        a_ub = np.vstack([mv, -mv, mp, -mp])
+        b_ub = np.concatenate([V - pv, V + pv, VALVE.stroke - pp, VALVE.stroke + pp])
+        res = linprog(np.zeros(n), a_ub, b_ub, np.vstack([mv[-1], mp[-1]]), [-v0, goal - pp[-1]],
+                      bounds=[(-A, A)] * n, method='highs')
+        return res.status == 0
+
+    lo, hi = 0.0, 0.2
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi
+
+
+@pytest.mark.parametrize('start, first, t, target, reverses', [
+    (0.0, None, 0.0, 0.1, False),                        # rest to rest, triangle
+    (-VALVE.stroke, None, 0.0, VALVE.stroke, False),     # rest to rest, trapezoid
+    (0.0, 0.25, 0.004, 0.2, False),                      # mid-motion, on in the same direction
+    (0.0, 0.25, 0.005, -0.05, True),                     # mid-motion, moving away from the target
+    (0.0, 0.25, 0.02, 0.0, True),                        # decelerating towards 0.25, sent back to 0
+])
+def test_plans_are_time_optimal(start, first, t, target, reverses):
+    """The first demand (if any) at t = 0, the second at t."""
+    planner = StepperPlanner(VALVE)
+    planner.reset(start)
+    if first is not None:
+        planner.plan(0.0, first)
+    p, v = planner.motion[1].state(t - planner.motion[0])
+    motion = planner.plan(t, target)
+    assert (len({s for _, _, s in motion.moving_intervals()}) > 1) == reverses
+    reference = lp_min_time(p, v, quantize_target(VALVE, target))
+    moving = motion.duration() - (DWELL if reverses else 0.0)
+    assert moving <= reference * (1 + 1e-6)    # no feasible motion is faster
+    assert moving == pytest.approx(reference, rel=1e-3)
 
 
 # --- the violations checker catches each limit ------------------------------------------------
