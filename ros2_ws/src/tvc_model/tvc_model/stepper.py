@@ -226,6 +226,13 @@ class SpoolMotion:
     def violations(self, valve: Valve, tol: float = 1e-9) -> list[str]:
         """Every way this motion breaks the drive limits of sec. 4.2; empty when it is feasible.
 
+        Checks finite values, non-negative durations, the acceleration and
+        speed limits, the stroke (extreme angles included), the end at rest on
+        the target, the target on a whole step, the reversal dwell between
+        motions in opposite directions within this profile, and the minimum
+        step rate rule of the module docstring.  A dwell owed to a motion of
+        an earlier command is checked by :func:`trajectory_violations`.
+
         Parameters
         ----------
         valve : Valve
@@ -316,6 +323,11 @@ def trajectory_violations(plans: Sequence[tuple[float, SpoolMotion]], valve: Val
         Drive limits.
     tol : float
         As in :meth:`SpoolMotion.violations`.
+
+    Returns
+    -------
+    list of str
+        One message per discontinuity or violated limit; empty when feasible.
     """
     out: list[str] = []
     durations, accelerations = [], []
