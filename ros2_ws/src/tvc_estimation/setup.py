@@ -23,6 +23,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'complementary = tvc_estimation.estimator_node:main',
+            'encoders = tvc_estimation.encoder_node:main',
         ],
     },
 )

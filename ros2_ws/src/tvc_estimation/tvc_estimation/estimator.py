@@ -313,12 +313,24 @@ class AttitudeEstimator:
             if self.refused:
                 status |= Attitude.STATUS_MOVING_AT_START
         r = self.filter.rotation
-        axis = r[:, 2]
-        theta, phi = theta_phi_from_axis(axis)
-        q = self.filter.coordinates(r)
-        if self.config.filter != 'inclination' and self.config.joint == 'gimbaled':
-            alpha, beta = float(q[0]), float(q[1])
-        else:
-            alpha, beta = gimbal_angles_from_axis(axis)
-        return Estimate(stamp, r.copy(), theta, phi, alpha, beta, np.array(omega, dtype=float),
-                        accel - self.accel_bias, status)
+        gimbal = self.filter.coordinates(r) if (
+            not self.unconstrained and self.config.joint == 'gimbaled') else None
+        return make_estimate(stamp, r, gimbal, omega, accel - self.accel_bias, status)
+
+
+def make_estimate(stamp: float, rotation: np.ndarray, gimbal: np.ndarray | None, omega: np.ndarray,
+                  specific_force: np.ndarray, status: int) -> Estimate:
+    """An :class:`Estimate` with the angles of ``rotation``.
+
+    Parameters
+    ----------
+    gimbal : ndarray, shape (2,) or None
+        (alpha, beta) when ``rotation`` is on the gimbal's manifold; otherwise
+        the angles of the gimbal that points the table axis the same way.
+    """
+    axis = rotation[:, 2]
+    theta, phi = theta_phi_from_axis(axis)
+    alpha, beta = (float(gimbal[0]), float(gimbal[1])) if gimbal is not None \
+        else gimbal_angles_from_axis(axis)
+    return Estimate(stamp, rotation.copy(), theta, phi, alpha, beta,
+                    np.array(omega, dtype=float), np.array(specific_force, dtype=float), status)

@@ -1,0 +1,59 @@
+"""Attitude of the gimbaled table from its two crosshead encoders (sec. 5.2).
+
+The encoders give (alpha, beta) directly (zero at the vertical); the attitude
+is ``gimbal_matrix(alpha, beta)`` (eq. 3.1-3.2) and the body angular velocity
+``S w = J_w(q) q_dot`` (eq. 3.5) with ``q_dot`` the finite difference of
+successive samples over their stamps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from tvc_interfaces.msg import Attitude
+from tvc_model.kinematics import GimbalJoint
+
+from .estimator import Estimate, make_estimate
+
+
+@dataclass
+class EncoderCounters:
+    """Diagnostics counters."""
+
+    accepted: int = 0
+    non_finite: int = 0
+    out_of_order: int = 0
+    duplicate: int = 0
+    malformed: int = 0
+
+
+class EncoderAttitude:
+    """Encoder samples in, attitude out."""
+
+    def __init__(self):
+        self.joint = GimbalJoint()
+        self.counters = EncoderCounters()
+        self._last: tuple[float, np.ndarray] | None = None
+
+    def update(self, stamp: float, alpha: float, beta: float) -> Estimate | None:
+        """Process one sample (rad, stamp in s); None when rejected (non-finite, out of order)."""
+        if not (math.isfinite(stamp) and math.isfinite(alpha) and math.isfinite(beta)):
+            self.counters.non_finite += 1
+            return None
+        q = np.array([alpha, beta], dtype=float)
+        omega = np.zeros(3)
+        if self._last is not None:
+            t0, q0 = self._last
+            if stamp <= t0:
+                if stamp == t0:
+                    self.counters.duplicate += 1
+                else:
+                    self.counters.out_of_order += 1
+                return None
+            omega = self.joint.angular_velocity_jacobian(q) @ ((q - q0) / (stamp - t0))   # eq. 3.5
+        self._last = (stamp, q)
+        self.counters.accepted += 1
+        return make_estimate(stamp, self.joint.rotation(q), q, omega, np.full(3, np.nan),
+                             Attitude.STATUS_CALIBRATED)

@@ -1,0 +1,86 @@
+"""`ros2 run tvc_estimation encoders`: gimbal/joint_states -> attitude (source ENCODERS).
+
+Subscribes ``gimbal/joint_states`` (sensor_msgs/JointState with
+``gimbal_alpha_joint`` and ``gimbal_beta_joint``, sensor-data QoS) and publishes
+``attitude`` (reliable, depth 10) stamped with the input's stamp, so the
+controller takes the encoders or the estimator by remapping one topic.
+Angular velocity: finite difference over the stamps (:mod:`.encoder_attitude`).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from tvc_interfaces.msg import Attitude
+
+from .defaults import node_defaults
+from .encoder_attitude import EncoderAttitude
+from .estimator_node import declare, run
+from .messages import attitude_message, stamp_seconds
+
+JOINT_NAMES = ('gimbal_alpha_joint', 'gimbal_beta_joint')
+PARAMETERS = {
+    'joint': ('must be gimbaled: only the gimbaled platform has encoders (sec. 5.2)', None, True),
+    'fixed_frame': ('header.frame_id of attitude (frame F)', None, True),
+    'diagnostics_period': ('period of /diagnostics, s', (0.01, 3600.0), True),
+}
+
+
+class EncoderNode(Node):
+    """Encoder attitude; ``kwargs`` go to :class:`rclpy.node.Node`."""
+
+    def __init__(self, **kwargs):
+        super().__init__('encoders', **kwargs)
+        p = declare(self, node_defaults('encoders', 'encoders'), PARAMETERS)
+        if p['joint'] != 'gimbaled':
+            raise ValueError(f"joint={p['joint']!r}: only the gimbaled platform has encoders; "
+                             "the homokinetic platform needs `tvc_estimation complementary`")
+        self.fixed_frame = p['fixed_frame']
+        self.core = EncoderAttitude()
+        self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, 'gimbal/joint_states', self._on_joints,
+                                 qos_profile_sensor_data)
+        self.create_timer(p['diagnostics_period'], self._publish_diagnostics)
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            alpha, beta = (float(msg.position[list(msg.name).index(n)]) for n in JOINT_NAMES)
+        except (ValueError, IndexError):
+            self.core.counters.malformed += 1
+            self.get_logger().warn(f'joint_states without positions of {JOINT_NAMES} '
+                                   f'(names {list(msg.name)})', throttle_duration_sec=5.0)
+            return
+        est = self.core.update(stamp_seconds(msg.header), alpha, beta)
+        if est is None:
+            c = self.core.counters
+            self.get_logger().warn(f'encoder sample rejected (non-finite {c.non_finite}, out of '
+                                   f'order {c.out_of_order}, duplicate {c.duplicate} so far)',
+                                   throttle_duration_sec=5.0)
+            return
+        self.attitude_pub.publish(attitude_message(est, msg.header.stamp, self.fixed_frame,
+                                                   Attitude.SOURCE_ENCODERS))
+
+    def _publish_diagnostics(self) -> None:
+        c = self.core.counters
+        bad = c.non_finite + c.out_of_order + c.duplicate + c.malformed
+        status = DiagnosticStatus(
+            name=f'{self.get_fully_qualified_name()}: encoder attitude', hardware_id='gimbal encoders',
+            level=DiagnosticStatus.WARN if bad else DiagnosticStatus.OK,
+            message='bad input seen' if bad else 'ok',
+            values=[KeyValue(key=k, value=str(v)) for k, v in vars(c).items()])
+        self.diagnostics_pub.publish(DiagnosticArray(
+            header=Header(stamp=self.get_clock().now().to_msg()), status=[status]))
+
+
+def main(args=None) -> None:
+    sys.exit(run(EncoderNode, args))
+
+
+if __name__ == '__main__':
+    main()
