@@ -246,13 +246,14 @@ class BagWriter:
         if topic not in self._topics:
             raise KeyError(f'topic {topic!r} was not added')
         log_time = int(log_time)
-        if log_time < 0:
-            raise ValueError(f'negative log time {log_time}')
+        publish_time = log_time if publish_time is None else int(publish_time)
+        if not (0 <= log_time < 2 ** 64 and 0 <= publish_time < 2 ** 64):
+            raise ValueError(f'time stamps must be unsigned 64-bit ns, got {log_time}, '
+                             f'{publish_time}')
         self._maybe_split(log_time)
         info = self._topics[topic].info
         info.message_count += 1
-        self._writer.add_message(self._channels[topic], log_time, bytes(data),
-                                 log_time if publish_time is None else int(publish_time),
+        self._writer.add_message(self._channels[topic], log_time, bytes(data), publish_time,
                                  sequence=info.message_count % 2 ** 32)
         tell = self._sink.tell()
         if tell != self._last_tell:
