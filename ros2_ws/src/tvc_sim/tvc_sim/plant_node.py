@@ -131,6 +131,7 @@ class PlantNode(Node):
         self._awaiting = False         # lockstep: set `step` published, its command not yet executed
         self._pending: ValveCommand | None = None    # realtime: command answering set `step`
         self._periods_without_command = 0
+        self._commanded = False        # realtime: a valid command has been executed
         self._published_stamp_ns = 0
         self._rt_origin_ns = 0
         self.null_time = None          # sim time the valves were last sent to null (fail-safe), s
@@ -374,7 +375,8 @@ class PlantNode(Node):
         msg, self._pending = self._pending, None
         if msg is not None and self._apply(msg, t0):
             self._periods_without_command = 0
-        else:
+            self._commanded = True
+        elif self._commanded:          # before the first command the valves rest at null anyway
             self._periods_without_command += 1
             self.stats['missed'] += 1
             if self._periods_without_command == self.watchdog_periods:
