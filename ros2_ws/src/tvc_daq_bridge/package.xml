@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tvc_model</exec_depend>
   <exec_depend>tvc_interfaces</exec_depend>
+  <exec_depend>tvc_sim</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -18,6 +19,8 @@
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>tvc_testing</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -23,6 +23,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'serial = tvc_daq_bridge.serial_node:main',
+            'emulator = tvc_daq_bridge.emulator:main',
         ],
     },
 )

@@ -1,0 +1,482 @@
+"""DAQ emulator: the PIC18F4550 DAQ of appendix C on a pseudo-terminal.
+
+``ros2 run tvc_daq_bridge emulator [options]`` or ``python -m
+tvc_daq_bridge.emulator [options]`` creates a pseudo-terminal, prints its
+path and speaks protocol v1 (docs/PROTOCOL.md) on it as the real DAQ would:
+every period (50 Hz, ``platform.daq.rate``) it
+
+1. reads the valve frames received since the last period and hands them to
+   the valve controllers (one :class:`tvc_sim.spool_schedule.SpoolSchedule`
+   per valve, the same model of the valve controller the plant simulator
+   uses): a profile is executed from its ``t_start_us`` (the sample instant it
+   answers), a NULL frame or the watchdog sends the spools to the null within
+   the drive limits;
+2. advances the plant model (:class:`tvc_sim.plant_model.PlantModel`) over the
+   period with those spool motions;
+3. samples the sensors (:class:`tvc_sim.sensors.SensorModel`: noise, bias,
+   quantisation, raw codes) and writes one sensor frame.
+
+Fault injection: ``--corrupt-probability`` (per byte, XOR with a random
+non-zero value), ``--drop-probability`` (per frame), ``--disconnect-after S
+--reconnect-after M`` (close the pty, reopen a new one M s later; the DAQ
+keeps running meanwhile, its watchdog nulls the valves).  A new pty gets a
+new ``/dev/pts/N``; ``--link PATH`` keeps a stable path: a symlink replaced
+atomically (``os.replace``) at every opening, which the bridge's ``port``
+parameter names.
+
+No ROS import: the emulator is what stands at the other end of the wire.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+import time
+import tty
+from dataclasses import dataclass
+
+import numpy as np
+from tvc_model.params import ParameterError, Platform, load_platform
+from tvc_model.stepper import SpoolMotion
+from tvc_sim.sensors import SensorModel
+from tvc_sim.spool_schedule import SpoolSchedule
+
+from . import protocol as p
+from .calibration import FrameCalibrator
+from .stream import StreamDecoder
+from .valve_wire import ProfileError, from_wire, wire_limits
+
+#: The DAQ firmware accepts a profile whose start disagrees with the spool's
+#: own state by at most this (steps, steps/s): one step of position (the wire
+#: rounds it to whole steps) and the velocity error that the rounding of a
+#: period's accelerations (ACCEL_LSB / 2) accumulates over 0.1 s.
+START_TOLERANCE_STEPS = 1.0
+START_TOLERANCE_STEPS_PER_S = 0.05 * p.ACCEL_LSB
+
+
+class PtyPort:
+    """Master side of a pseudo-terminal, optionally behind a stable symlink.
+
+    The emulator keeps its own descriptor of the slave open, so the pty exists
+    (and the master can be written) before the bridge opens it; the slave is
+    put in raw mode so the line discipline passes every byte unchanged.
+    """
+
+    def __init__(self, link: str | None = None):
+        self.link = link
+        self.path: str | None = None
+        self._master: int | None = None
+        self._slave: int | None = None
+
+    @property
+    def is_open(self) -> bool:
+        return self._master is not None
+
+    def open(self) -> str:
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        os.set_blocking(master, False)
+        self._master, self._slave = master, slave
+        self.path = os.ttyname(slave)
+        if self.link:
+            tmp = f'{self.link}.{os.getpid()}.tmp'
+            if os.path.lexists(tmp):
+                os.unlink(tmp)
+            os.symlink(self.path, tmp)
+            os.replace(tmp, self.link)
+        return self.path
+
+    def close(self) -> None:
+        for fd in (self._master, self._slave):
+            if fd is not None:
+                os.close(fd)
+        self._master = self._slave = None
+
+    def remove_link(self) -> None:
+        if self.link and os.path.islink(self.link):
+            os.unlink(self.link)
+
+    def read(self) -> bytes:
+        """Everything received so far (non-blocking)."""
+        if self._master is None:
+            return b''
+        chunks = []
+        while True:
+            try:
+                data = os.read(self._master, 4096)
+            except (BlockingIOError, OSError):
+                break
+            if not data:
+                break
+            chunks.append(data)
+        return b''.join(chunks)
+
+    def write(self, data: bytes) -> bool:
+        """Write without blocking; False when dropped (closed, or nobody reads and the buffer is full)."""
+        if self._master is None:
+            return False
+        try:
+            return os.write(self._master, data) == len(data)
+        except (BlockingIOError, OSError):
+            return False
+
+
+@dataclass
+class EmulatorStats:
+    """Counters of a :class:`DaqEmulator`."""
+
+    ticks: int = 0
+    frames_written: int = 0
+    frames_dropped: int = 0          # by fault injection
+    frames_unsent: int = 0           # pty closed or full
+    bytes_corrupted: int = 0
+    commands: int = 0                # valid valve frames executed
+    null_commands: int = 0
+    stale_commands: int = 0          # t_start older than one period: ignored
+    rejected_commands: int = 0       # beyond the drive limits: ignored
+    resynchronised: int = 0          # start disagreed with the spool: target reached from the real state
+    watchdog_nulls: int = 0
+    overruns: int = 0                # periods computed late (real-time mode)
+    connections: int = 0
+
+
+class RestPlant:
+    """Stand-in for :class:`tvc_sim.plant_model.PlantModel` until it exists: the platform never moves.
+
+    The valves still execute their profiles (the spool is reported), the
+    joint stays at the vertical, pressures sit at the supply's half, no force.
+    """
+
+    def __init__(self, platform: Platform, joint: str, load: str):
+        self._supply = platform.hydraulics.supply_pressure
+        self.state = self._state(0.0, np.zeros(2))
+
+    def _state(self, t, spool):
+        from types import SimpleNamespace
+        z = np.zeros(2)
+        half = np.full(2, 0.5 * self._supply)
+        return SimpleNamespace(t=t, q=z, qd=z, qdd=z, alpha=0.0, beta=0.0, pressure_a=half,
+                               pressure_b=half, supply_pressure=self._supply, forces=z,
+                               spool=np.asarray(spool, dtype=float))
+
+    def advance(self, duration, spool):
+        self.state = self._state(self.state.t + duration, spool(duration))
+        return self.state
+
+
+def make_plant(platform: Platform, joint: str, load: str):
+    """The plant model (tvc_sim.plant_model.PlantModel); the rest stand-in while it is missing."""
+    try:
+        from tvc_sim.plant_model import PlantModel
+    except ImportError:
+        return RestPlant(platform, joint, load)
+    return PlantModel(platform, joint, load)
+
+
+class DaqEmulator:
+    """The DAQ and its valve controllers, driving a plant model.
+
+    Parameters
+    ----------
+    platform : Platform
+        Parameters (DAQ rate, valve limits, sensors).
+    joint, load : str
+        Plant configuration (``gimbaled``/``homokinetic``; ``none``/``load1``/``load2``).
+    link : str, optional
+        Stable symlink to the pty (replaced at every reopening).
+    seed : int
+        Seeds the sensor noise and the fault injection.
+    corrupt_probability : float
+        Probability that each written byte is corrupted.
+    drop_probability : float
+        Probability that a sensor frame is not sent.
+    disconnect_after, reconnect_after : float, optional
+        Close the pty ``disconnect_after`` s after starting, reopen ``reconnect_after`` s later.
+    clock_start_us : int
+        DAQ clock at the first frame (set near 2^32 to exercise the wrap).
+    spool_encoders : bool
+        Report the spools' angles on the spool-encoder channels (test-bench DAQ).
+    plant : object, optional
+        Plant model override (``advance(duration, spool)``, ``state``).
+    """
+
+    def __init__(self, platform: Platform, joint: str = 'gimbaled', load: str = 'none',
+                 link: str | None = None, seed: int = 0, corrupt_probability: float = 0.0,
+                 drop_probability: float = 0.0, disconnect_after: float | None = None,
+                 reconnect_after: float = 1.0, clock_start_us: int = 0,
+                 spool_encoders: bool = False, plant=None):
+        for name, prob in (('corrupt_probability', corrupt_probability),
+                           ('drop_probability', drop_probability)):
+            if not 0.0 <= prob <= 1.0:
+                raise ValueError(f'{name} must be in [0, 1], got {prob}')
+        if reconnect_after < 0 or (disconnect_after is not None and disconnect_after < 0):
+            raise ValueError('disconnect_after and reconnect_after must be >= 0')
+        self.platform = platform
+        self.valve = platform.valve
+        self.period = platform.daq.period
+        self.period_us = round(self.period * 1e6)
+        self.joint = joint
+        self.plant = plant if plant is not None else make_plant(platform, joint, load)
+        self.sensors = SensorModel(platform, seed, joint)
+        self._spool_counts = FrameCalibrator(platform).spool_counts
+        self._spool_encoders = spool_encoders
+        self.port = PtyPort(link)
+        self.stats = EmulatorStats()
+        self._rng = np.random.default_rng(seed + 1)
+        self._corrupt_p, self._drop_p = corrupt_probability, drop_probability
+        self._disconnect_after, self._reconnect_after = disconnect_after, reconnect_after
+        self._decoder = StreamDecoder(accept=(p.ValveFrame,))
+        self._valves = [SpoolSchedule(self.valve) for _ in range(p.VALVES)]
+        self._limits = wire_limits(self.valve)
+        self._k = 0
+        self._clock0 = clock_start_us % p.DAQ_CLOCK_MODULO
+        self._last_cmd_seq: int | None = None
+        self._periods_without_command = 0
+        self._null = True                   # valves hold the null until the first command
+        self._watchdog = False
+        self.received: list[tuple[int, p.ValveFrame]] = []   # (connection, frame), for tests
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._requests: list[float] = []    # reconnect delays of requested disconnections
+        self._lock = threading.Lock()
+
+    # --- time --------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Plant time of the last sample, s."""
+        return self._k * self.period
+
+    @property
+    def t_us(self) -> int:
+        """DAQ clock of the last sample, u32 us."""
+        return (self._clock0 + self._k * self.period_us) % p.DAQ_CLOCK_MODULO
+
+    # --- one period ----------------------------------------------------------
+    def open(self) -> str:
+        """Open the pty (once, before the first tick); returns its path."""
+        self.stats.connections += 1
+        self._decoder.reset()
+        return self.port.open()
+
+    def tick(self) -> None:
+        """One DAQ period: execute the commands received, advance the plant, send the sample set."""
+        if self._k == 0 and self.stats.ticks == 0:
+            self._send()                     # the sample at t = 0
+        self._receive()
+        self._watch()
+        t0 = self.t
+        self.plant.advance(self.period, lambda tau: np.array([v.angle(t0 + tau) for v in self._valves]))
+        self._k += 1
+        self.stats.ticks += 1
+        self._send()
+
+    def _receive(self) -> None:
+        for f in self._decoder.feed(self.port.read()):
+            with self._lock:
+                self.received.append((self.stats.connections, f))
+            self._execute(f)
+
+    def _execute(self, f: p.ValveFrame) -> None:
+        now = self.t
+        if f.null:
+            for v in self._valves:
+                v.retarget(now, 0.0)
+            self.stats.null_commands += 1
+            self._accepted(f, null=True)
+            return
+        start = now
+        if f.flags & p.FLAG_REPLY_VALID:
+            age_us = (self.t_us - f.t_start_us) % p.DAQ_CLOCK_MODULO
+            if age_us > self.period_us:      # older than one period (or from the future): stale
+                self.stats.stale_commands += 1
+                return
+            start = now - age_us * 1e-6
+        p_max, v_max, a_max = self._limits
+        if any(abs(w.target) > p_max or abs(w.start_velocity) > v_max
+               or any(abs(a) > a_max for _, a in w.segments) for w in f.valves):
+            self.stats.rejected_commands += 1
+            return
+        step = self.valve.step_angle
+        for sched, wire in zip(self._valves, f.valves):
+            _, _, target, durations, accelerations = from_wire(wire, self.valve)
+            pos, vel = sched.state(start)
+            if (abs(wire.start * step - pos) > START_TOLERANCE_STEPS * step
+                    or abs(wire.start_velocity * step - vel) > START_TOLERANCE_STEPS_PER_S * step):
+                self.stats.resynchronised += 1
+                sched.retarget(start, target)
+            else:                              # the profile runs from the spool's own state
+                sched.command(start, SpoolMotion(pos, vel, target, durations, accelerations))
+        self.stats.commands += 1
+        self._accepted(f, null=False)
+
+    def _accepted(self, f: p.ValveFrame, null: bool) -> None:
+        self._last_cmd_seq = f.seq
+        self._periods_without_command = 0
+        self._null, self._watchdog = null, False
+
+    def _watch(self) -> None:
+        """Firmware watchdog: no valid valve frame for WATCHDOG_PERIODS periods -> null."""
+        self._periods_without_command += 1
+        if self._periods_without_command > p.WATCHDOG_PERIODS and not self._watchdog:
+            for v in self._valves:
+                v.retarget(self.t, 0.0)
+            self._watchdog = self._null = True
+            self.stats.watchdog_nulls += 1
+
+    def _frame(self) -> p.SensorFrame:
+        st = self.plant.state
+        r = self.sensors.read(st)
+        status = 0
+        if self.joint == 'gimbaled':
+            status |= p.STATUS_GIMBAL_ENCODERS
+        spool = (0, 0)
+        if self._spool_encoders:
+            status |= p.STATUS_SPOOL_ENCODERS
+            spool = tuple(int(c) for c in self._spool_counts([v.angle(self.t) for v in self._valves]))
+        if self._last_cmd_seq is not None:
+            status |= p.STATUS_CMD_SEQ_VALID
+        if self._null:
+            status |= p.STATUS_VALVES_NULL
+        if self._watchdog:
+            status |= p.STATUS_WATCHDOG
+        ints = lambda a: tuple(int(x) for x in a)  # noqa: E731
+        lo, up = r.imu['lower'], r.imu['upper']
+        return p.SensorFrame(self._k % p.SEQ_MODULO, self.t_us, status, self._last_cmd_seq or 0,
+                             ints(lo.accel_counts), ints(lo.gyro_counts), ints(up.accel_counts),
+                             ints(up.gyro_counts), ints(r.encoder_counts), spool,
+                             ints(r.adc_counts), ints(r.load_cell_counts))
+
+    def _send(self) -> None:
+        frame = self._frame()
+        if self._drop_p and self._rng.random() < self._drop_p:
+            self.stats.frames_dropped += 1
+            return
+        data = p.encode_sensor(frame)
+        if self._corrupt_p:
+            data, n = corrupt(data, self._corrupt_p, self._rng)
+            self.stats.bytes_corrupted += n
+        if self.port.write(data):
+            self.stats.frames_written += 1
+        else:
+            self.stats.frames_unsent += 1
+
+    # --- real time ---------------------------------------------------------
+    def start(self) -> str:
+        """Open the pty and run the DAQ at its rate on a thread; returns the pty path."""
+        path = self.open()
+        self._stop.clear()
+        self._thread = threading.Thread(target=self.run, name='daq-emulator', daemon=True)
+        self._thread.start()
+        return path
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        self.port.close()
+        self.port.remove_link()
+
+    def request_disconnect(self, reconnect_after: float) -> None:
+        """Close the pty at the next period and reopen it ``reconnect_after`` s later (thread-safe)."""
+        with self._lock:
+            self._requests.append(reconnect_after)
+
+    def run(self, duration: float | None = None, on_open=None) -> None:
+        """Run in real time until stop() (or ``duration`` s); ``on_open(path)`` after each reopening."""
+        begin = time.monotonic()
+        deadline = begin
+        reopen_at: float | None = None
+        scheduled = None if self._disconnect_after is None else begin + self._disconnect_after
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if duration is not None and now - begin >= duration:
+                break
+            with self._lock:
+                req = self._requests.pop(0) if self._requests else None
+            if req is None and scheduled is not None and now >= scheduled:
+                req, scheduled = self._reconnect_after, None
+            if req is not None and self.port.is_open:
+                self.port.close()
+                reopen_at = now + req
+            if reopen_at is not None and now >= reopen_at:
+                reopen_at = None
+                path = self.open()
+                if on_open is not None:
+                    on_open(path)
+            self.tick()
+            deadline += self.period
+            slack = deadline - time.monotonic()
+            if slack > 0:
+                self._stop.wait(slack)
+            else:
+                self.stats.overruns += 1
+                if slack < -self.period:       # far behind: do not try to catch up in a burst
+                    deadline = time.monotonic()
+
+
+def corrupt(data: bytes, probability: float, rng: np.random.Generator) -> tuple[bytes, int]:
+    """XOR each byte with a random non-zero value with ``probability``; returns (data, bytes hit)."""
+    buf = np.frombuffer(data, dtype=np.uint8).copy()
+    hit = rng.random(buf.size) < probability
+    n = int(hit.sum())
+    if n:
+        buf[hit] ^= rng.integers(1, 256, n, dtype=np.uint8)
+    return buf.tobytes(), n
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog='emulator', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--link', default=None, help='stable symlink to the pty, e.g. /tmp/tvc_daq')
+    ap.add_argument('--platform-file', default='', help='platform YAML (default: the packaged one)')
+    ap.add_argument('--joint', default='gimbaled', choices=('gimbaled', 'homokinetic'))
+    ap.add_argument('--load', default='none', help='load name of platform.yaml (none, load1, load2)')
+    ap.add_argument('--seed', type=int, default=0, help='sensor noise and fault injection seed')
+    ap.add_argument('--corrupt-probability', type=float, default=0.0, help='per written byte')
+    ap.add_argument('--drop-probability', type=float, default=0.0, help='per sensor frame')
+    ap.add_argument('--disconnect-after', type=float, default=None, help='s after start')
+    ap.add_argument('--reconnect-after', type=float, default=1.0, help='s after the disconnection')
+    ap.add_argument('--clock-start-us', type=int, default=0, help='DAQ clock at the first frame')
+    ap.add_argument('--spool-encoders', action='store_true', help='report spool encoder counts')
+    ap.add_argument('--duration', type=float, default=None, help='stop after this many s')
+    return ap
+
+
+def main(args=None) -> int:
+    """Console entry point ``emulator``; returns the exit status."""
+    ns = _parser().parse_args(sys.argv[1:] if args is None else args)
+    try:
+        platform = load_platform(ns.platform_file or None)
+        platform.load(ns.load)
+        emu = DaqEmulator(platform, ns.joint, ns.load, ns.link, ns.seed, ns.corrupt_probability,
+                          ns.drop_probability, ns.disconnect_after, ns.reconnect_after,
+                          ns.clock_start_us, ns.spool_encoders)
+    except (ParameterError, ValueError) as exc:
+        print(f'emulator: {exc}', file=sys.stderr)
+        return 2
+
+    def announce(path: str) -> None:
+        link = f' (link {ns.link})' if ns.link else ''
+        print(f'DAQ emulator on {path}{link}', flush=True)
+
+    signal.signal(signal.SIGTERM, lambda *_: emu._stop.set())
+    announce(emu.open())
+    try:
+        emu.run(ns.duration, on_open=announce)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emu.port.close()
+        emu.port.remove_link()
+        s = emu.stats
+        print(f'emulator: {s.ticks} periods, {s.frames_written} frames sent, {s.commands} commands '
+              f'({s.null_commands} null, {s.stale_commands} stale), {s.overruns} overruns',
+              file=sys.stderr, flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
