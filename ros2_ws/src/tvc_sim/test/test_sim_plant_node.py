@@ -184,3 +184,32 @@ def test_realtime_watchdog_nulls_the_valves_when_the_controller_stops(node_facto
     # stamps: one set per period on the node clock, exactly one period apart
     ns = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in rig.truth]
     assert set(np.diff(ns)) == {round(PERIOD * 1e9)}
+
+
+def test_homokinetic_ground_truth_is_complete_and_consistent(node_factory, executor):
+    from tvc_model.rotations import matrix_from_quaternion, table_axis
+    rig = Rig(node_factory, executor, joint='homokinetic', load='load1', initial_theta=0.1,
+              initial_phi=0.5)
+    rig.answer_until = 3
+    assert rig.spin_until(lambda: len(rig.truth) >= 5)
+    rig.spin_until(lambda: len(rig.sensors['actuators/state']) >= 5, timeout=2.0)
+    assert rig.sensors['gimbal/joint_states'] == []      # no encoders on the CV joint
+    g0 = rig.truth[0]
+    assert (g0.attitude.theta, g0.attitude.phi) == pytest.approx((0.1, 0.5), abs=1e-12)
+    for g in rig.truth:
+        a = g.attitude
+        q = a.orientation
+        z = matrix_from_quaternion(np.array([q.x, q.y, q.z, q.w]))[:, 2]
+        np.testing.assert_allclose(z, table_axis(a.theta, a.phi), atol=1e-9)
+        # rotation vector theta p, p = [cos phi, sin phi, 0] (eq. 3.38)
+        assert [g.rotation_vector.x, g.rotation_vector.y, g.rotation_vector.z] == pytest.approx(
+            [a.theta * math.cos(a.phi), a.theta * math.sin(a.phi), 0.0], abs=1e-9)
+        c = np.array([g.table_centre.x, g.table_centre.y, g.table_centre.z])
+        np.testing.assert_allclose(c, PLATFORM.geometry.table_centre_height * z, atol=1e-9)
+        assert all(0.0 < x < 1.0 for x in g.actuator_length)
+        assert g.potential_energy != 0.0 and g.kinetic_energy >= 0.0
+        assert all(math.isfinite(x) for x in list(g.pressure_a) + list(g.pressure_b)
+                   + list(g.actuator_force) + [g.base_moment_z])
+    # the load's weight shows in the load cells (holding the tilted table against gravity)
+    forces = np.array([list(m.force) for m in rig.sensors['actuators/state']])
+    assert np.all(np.isfinite(forces)) and np.max(np.abs(forces)) > 1.0

@@ -235,13 +235,20 @@ class PlantNode(Node):
         return k * self.period_ns
 
     def _try_start(self) -> None:
-        """Lockstep: begin once a command publisher is matched (or start_timeout passed)."""
-        waited = time.monotonic() - self._start_wall
-        if self.count_publishers('valves/command') == 0 and waited < self.get_parameter(
-                'start_timeout').value:
-            return
-        if self.count_publishers('valves/command') == 0:
-            self.get_logger().warn('no valves/command publisher yet; starting anyway')
+        """Lockstep: begin once the loop is connected (or start_timeout passed).
+
+        Connected: ``valves/command`` has a publisher and a sensor topic (or the ground truth) a
+        subscriber, so that set 0 is not published into the void.
+        """
+        sensor_topics = [*(f'imu/{n}/data_raw' for n in IMU_NAMES), 'gimbal/joint_states',
+                         'actuators/state', 'sim/ground_truth']
+        connected = (self.count_publishers('valves/command') > 0
+                     and any(self.count_subscribers(t) > 0 for t in sensor_topics))
+        if not connected:
+            if time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
+                return
+            self.get_logger().warn('no controller connected (valves/command publisher, sensor '
+                                   'subscriber) within start_timeout; starting anyway')
         self._start_timer.cancel()
         self.destroy_timer(self._start_timer)
         self._started = True
