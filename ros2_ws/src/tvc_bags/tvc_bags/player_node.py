@@ -37,9 +37,11 @@ from .qos import playback_profile
 from .reader import BagReader
 from .selection import fully_qualified
 
-# History depth of the player's publishers (history does not affect matching;
-# rosbag2 uses 10).
-PUBLISHER_DEPTH = 100
+# History depth of the player's publishers: the topic's message count, clamped.
+# History does not affect matching (rosbag2 uses 10), but a reliable writer with
+# a shallow history drops unacknowledged samples when a bag bursts (many
+# messages at one log time), which a deep one does not.
+PUBLISHER_DEPTH = (10, 1000)
 _WAIT_SLICE = 0.05  # s, longest uninterrupted sleep of the playback thread
 
 
@@ -116,7 +118,8 @@ class BagPlayer(Node):
                 self.get_logger().warning(f'{name}: {exc}; not played')
                 continue
             q = playback_profile(info.offered_qos_profiles)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PUBLISHER_DEPTH,
+            depth = min(max(info.message_count, PUBLISHER_DEPTH[0]), PUBLISHER_DEPTH[1])
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                              reliability=ReliabilityPolicy(q['reliability']),
                              durability=DurabilityPolicy(q['durability']))
             self._bag_pubs[name] = self.create_publisher(cls, remaps.get(fq, fq), qos)
@@ -220,10 +223,13 @@ class BagPlayer(Node):
         """Block until ``log_time`` is due or a step is requested; False when stopping."""
         with self._cond:
             while not self._stop:
-                if self.clock.paused and self._steps:
-                    self._steps -= 1
-                    self.clock.jump(log_time)
-                    return True
+                if self.clock.paused:
+                    if self._steps:  # play_next: this message now, time jumps to it
+                        self._steps -= 1
+                        self.clock.jump(log_time)
+                        return True
+                    self._cond.wait(_WAIT_SLICE)
+                    continue
                 wait = self.clock.wall_until(log_time)
                 if wait <= 0.0:
                     return True
