@@ -151,6 +151,11 @@ def test_infeasible_profile_is_rejected_and_treated_as_missing(node_factory, exe
     assert rig.spin_until(lambda: len(rig.truth) >= 2, timeout=3.0)
     assert rig.plant.stats['rejected'] == 1
     assert list(rig.truth[1].spool_angle) == [0.0, 0.0]   # valves held at null
+    # a profile with a NaN is rejected the same way, never a crash
+    nan = SpoolMotion(0.0, 0.0, 0.0, np.array([1e-3]), np.array([math.nan]))
+    rig.send(rig.truth[1].header.stamp, 1, motions=[nan, SpoolMotion.at_rest(0.0)])
+    assert rig.spin_until(lambda: len(rig.truth) >= 3, timeout=3.0)
+    assert rig.plant.stats['rejected'] == 2 and rig.plant.stats['missed'] == 0
 
 
 def test_invalid_parameters_are_refused(node_factory):

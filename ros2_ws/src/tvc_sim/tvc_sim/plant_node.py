@@ -136,6 +136,7 @@ class PlantNode(Node):
         self._rt_origin_ns = 0
         self.null_time = None          # sim time the valves were last sent to null (fail-safe), s
         self._start_wall = time.monotonic()
+        self._wait_start = self._start_wall
 
         self._pub_imu = {n: self.create_publisher(Imu, f'imu/{n}/data_raw', qos_profile_sensor_data)
                          for n in IMU_NAMES}
@@ -260,6 +261,7 @@ class PlantNode(Node):
             self._finish()
             return
         self._awaiting = True
+        self._wait_start = time.monotonic()
         self._arm_timeout()
 
     def _arm_timeout(self) -> None:
@@ -274,7 +276,8 @@ class PlantNode(Node):
             self._timeout_timer.cancel()
 
     def _on_timeout(self) -> None:
-        if not self._awaiting:
+        # a timer that was already due when a command re-armed it may still be called once
+        if not self._awaiting or time.monotonic() - self._wait_start < 0.999 * self.command_timeout:
             return
         self._awaiting = False
         self._disarm_timeout()
