@@ -1,6 +1,6 @@
 # Parameters of `ros2 run tvc_sim plant` (tvc_sim/plant_node.py documents each one;
 # platform constants live in tvc_model/platform.yaml only).
-plant:
+/**/plant:   # any namespace (a plain "plant:" key misses /tvc/plant)
   ros__parameters:
     joint: gimbaled            # gimbaled | homokinetic
     load: none                 # none | load1 | load2 (platform.yaml loads)
