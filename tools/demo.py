@@ -29,6 +29,7 @@ def progress(stop: threading.Event, domain: int) -> None:
     """A progress bar driven by the plant's /clock."""
     import rclpy
     from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
     from tqdm import tqdm
     ctx = Context()
@@ -41,9 +42,12 @@ def progress(stop: threading.Event, domain: int) -> None:
         bar.refresh()
 
     node.create_subscription(Clock, '/clock', on_clock, 10)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
     while not stop.is_set():
-        rclpy.spin_once(node, timeout_sec=0.1)
+        executor.spin_once(timeout_sec=0.1)
     bar.close()
+    executor.shutdown()
     node.destroy_node()
     ctx.try_shutdown()
 
