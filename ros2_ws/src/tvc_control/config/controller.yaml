@@ -13,14 +13,16 @@
       # Anti-windup (sec. 6.5): an actuator's integral is reset when |kp e + ki I| exceeds this.
       # Chosen: the valve saturation (200 units).  Integrating while the valve is saturated is what
       # winds the integral up (after a setpoint jump the P part alone saturates), while on the
-      # circle of sec. 6.1.3 the tracking output stays below ~100 units (80 mm/s peak actuator
-      # speed needs about 50 units with the valve model), so a lower limit would reset the
+      # circle of sec. 6.1.3 the tracking output stays below ~100 units (its 66 mm/s peak actuator
+      # speed needs about 45 units with the valve model), so a lower limit would reset the
       # integral exactly where it is meant to remove the tracking lag.
       windup_limit: 200.0
-    model_based:                # beyond the thesis (sec. 7.1): valve-model velocity feedforward with
-      kp: 1.5e+5                # static gravity compensation, plus this PI feedback
-      ki: 2.0e+3
-      windup_limit: 200.0
+    model_based:                # beyond the thesis (sec. 7.1): speed-space control through the inverse
+      # valve model (tvc_model.hydraulics.ValveHydraulics.spool_angle_for) with the setpoint's velocity
+      # feedforward (J_l q_d_dot) and static gravity compensation.  Gains chosen (controllers.MODEL_BASED_GAINS):
+      kv: 15.0                  # 1/s, speed per length error (kv T = 0.3 with T = 20 ms)
+      ki: 0.0                   # 1/s^2 (gravity feedforward removes the static load)
+      windup_limit: 200.0       # units
     joint: gimbaled             # gimbaled (actual lengths from alpha/beta) | homokinetic (from theta/phi)
     load: load1                 # none | load1 | load2 (gravity compensation of model_based)
     stale_periods: 5            # periods without attitude or setpoint -> null demand

@@ -134,10 +134,30 @@ def test_model_based_feedforward_inverts_the_valve_model(hydraulics):
         assert np.sign(u[i]) == np.sign(d.length_rates[i])
         assert hydraulics.steady_speed(theta_v, forces[i]) == pytest.approx(d.length_rates[i], rel=1e-6)
         assert 0 < abs(u[i]) < LIMIT
-    # zero error: the output is the feedforward; an error adds the PI feedback on top
+    # zero error: the output is the feedforward; an error adds kv e to the demanded speed
     np.testing.assert_allclose(c.update(np.zeros(2), 0.02, d), u)
-    e = np.array([1e-4, -1e-4])
-    np.testing.assert_allclose(c.update(e, 0.02, d), u + 1.5e5 * e + 2.0e3 * e * 0.02)   # PI of sec. 6.5
+    e = np.array([1e-3, -1e-3])
+    ue = c.update(e, 0.02, d)
+    for i in range(2):
+        speed = hydraulics.steady_speed(ue[i] * PLATFORM.valve.rad_per_output_unit, forces[i])
+        assert speed == pytest.approx(d.length_rates[i] + 15.0 * e[i], rel=1e-6)   # kv of MODEL_BASED_GAINS
+
+
+def test_model_based_integral_and_reset(hydraulics):
+    kin = PlatformKinematics(PLATFORM, 'gimbaled')
+    c = make_controller('model_based', output_limit=LIMIT, hydraulics=hydraulics,
+                        static_load=StaticLoad(kin, PLATFORM.load('none')),
+                        rad_per_output_unit=PLATFORM.valve.rad_per_output_unit, kv=10.0, ki=50.0,
+                        windup_limit=100.0)
+    d = ActuatorTargets(kin).desired(0.0, 0.0)
+    e = np.array([1e-3, 4e-2])          # HA2: 10 * 0.04 = 0.4 m/s demanded, beyond 100 units
+    u = c.update(e, 0.02, d)
+    assert c.integral[0] == pytest.approx(2e-5) and c.integral[1] == 0.0
+    speed = hydraulics.steady_speed(u[0] * PLATFORM.valve.rad_per_output_unit, 0.0)
+    assert speed == pytest.approx(10.0 * 1e-3 + 50.0 * 2e-5, rel=1e-6)
+    assert abs(u[1]) > 100.0
+    c.reset()
+    np.testing.assert_allclose(c.integral, 0.0)
 
 
 def test_model_based_gravity_compensation_opens_more_against_the_load(hydraulics):

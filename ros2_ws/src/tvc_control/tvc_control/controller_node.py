@@ -29,13 +29,13 @@ from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import load_platform
 
 from .actuator_targets import ActuatorTargets
-from .controllers import KINDS, P_GAINS, PI_GAINS, gain_errors, make_controller
+from .controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, gain_errors, make_controller
 from .parameters import declare
 from .run_node import run
 from .static_load import StaticLoad
 
 _GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
-                'model_based': ('kp', 'ki', 'windup_limit')}
+                'model_based': ('kv', 'ki', 'windup_limit')}
 _STAMP_TOLERANCE = 1.0e-6   # s: an input exactly stale_periods periods old is still fresh (float rounding)
 _REBUILD = {'controller', 'output_limit', 'load'} | {f'{k}.{g}' for k, gs in _GAIN_PARAMS.items() for g in gs}
 
@@ -61,12 +61,16 @@ class ControllerNode(Node):
         valve = self._platform.valve
         declare(self, 'controller', 'p', 'control law', choices=KINDS)
         declare(self, 'p.kp', P_GAINS['kp'], 'units/m, P gain (sec. 5.2)', lo=0.0, hi=1.0e8)
+        declare(self, 'pi.kp', PI_GAINS['kp'], 'units/m, proportional gain (sec. 6.5)', lo=0.0, hi=1.0e8)
+        declare(self, 'pi.ki', PI_GAINS['ki'], 'units/(m s), integral gain (sec. 6.5)', lo=0.0, hi=1.0e9)
+        declare(self, 'model_based.kv', MODEL_BASED_GAINS['kv'], '1/s: demanded speed per length error',
+                lo=0.0, hi=1.0e3)
+        declare(self, 'model_based.ki', MODEL_BASED_GAINS['ki'], '1/s^2: demanded speed per integrated error',
+                lo=0.0, hi=1.0e5)
         for kind in ('pi', 'model_based'):
-            declare(self, f'{kind}.kp', PI_GAINS['kp'], 'units/m, proportional gain', lo=0.0, hi=1.0e8)
-            declare(self, f'{kind}.ki', PI_GAINS['ki'], 'units/(m s), integral gain', lo=0.0, hi=1.0e9)
             declare(self, f'{kind}.windup_limit', valve.output_full_scale,
-                    'units: the integral is reset when |feedback output| exceeds this '
-                    '(default: the valve saturation)', lo=1.0e-6, hi=1.0e6)
+                    'units: the integral is reset when |output| exceeds this (default: the valve saturation)',
+                    lo=1.0e-6, hi=1.0e6)
         declare(self, 'output_limit', valve.output_full_scale,
                 'units: output saturation (full spool stroke = valve.output_full_scale)',
                 lo=1.0e-6, hi=valve.output_full_scale)

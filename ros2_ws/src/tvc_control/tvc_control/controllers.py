@@ -12,12 +12,16 @@ at ``+-output_limit``.
     thesis's anti-windup: an actuator's integral is reset to zero when the
     magnitude of its output exceeds ``windup_limit``.
 ``model_based`` (beyond the thesis, its future work sec. 7.1)
-    ``u = u_ff + u_fb``: a feedforward spool angle that makes the valve deliver
-    the setpoint's actuator speed ``l_d_dot = J_l q_d_dot`` against the static
-    gravity load ``F = -J_l^-T Q_g(q_d)`` (:class:`~tvc_control.static_load.StaticLoad`),
-    obtained by inverting the valve-flow model
-    (``ValveHydraulics.spool_angle_for(speed, external_force)``), plus the PI
-    feedback above on the residual length error.
+    speed-space control through the inverse valve model: each actuator is
+    asked for the speed ``v = l_d_dot + kv e + ki int(e dt)`` (``l_d_dot =
+    J_l q_d_dot``, the setpoint's velocity feedforward), and the spool angle
+    that delivers ``v`` against the static gravity load ``F = -J_l^-T Q_g(q_d)``
+    (:class:`~tvc_control.static_load.StaticLoad`) comes from inverting the
+    valve-flow model (``ValveHydraulics.spool_angle_for(speed, external_force)``).
+    Inverting the valve makes the loop linear in speed (the valve's gain grows
+    several-fold from the null to full opening, which is what makes a fixed
+    kp either sluggish near the null or oscillating at large openings), and the
+    feedforward removes the tracking lag of the P/PI loops.
 
 API (CONTRACTS.md): :func:`make_controller` returns an object with
 ``update(error, dt, context) -> output`` and ``reset()``; ``context`` is the
@@ -40,6 +44,12 @@ KINDS = ('p', 'pi', 'model_based')
 # Defaults of the thesis: P of sec. 5.2, PI of sec. 6.5.
 P_GAINS = {'kp': 1.0e5}
 PI_GAINS = {'kp': 1.5e5, 'ki': 2.0e3}
+# Model-based (chosen, sec. 7.1 future work): kv is the bandwidth of the speed-space error loop.
+# With one control period T of transport delay plus the spool's travel, kv T = 0.3 (kv = 15 1/s)
+# keeps the discrete loop well damped: in the offline closed loop (bench/bench_control_circle.py)
+# a 10 deg step overshoots 0.04 mm at kv = 15, 0.3 mm at 20, 1.5 mm at 25.  ki = 0: the gravity
+# feedforward already removes the static load; any integral adds overshoot after setpoint jumps.
+MODEL_BASED_GAINS = {'kv': 15.0, 'ki': 0.0}
 
 
 class Hydraulics(Protocol):
@@ -56,7 +66,7 @@ def gain_errors(kind: str, gains: dict[str, float]) -> list[str]:
     """
     allowed = {'p': {'kp', 'output_limit'},
                'pi': {'kp', 'ki', 'windup_limit', 'output_limit'},
-               'model_based': {'kp', 'ki', 'windup_limit', 'output_limit'}}
+               'model_based': {'kv', 'ki', 'windup_limit', 'output_limit'}}
     if kind not in allowed:
         return [f'controller {kind!r} unknown; expected one of {list(KINDS)}']
     out = [f'{kind}: unknown gain {k!r} (expected {sorted(allowed[kind])})'
@@ -66,7 +76,7 @@ def gain_errors(kind: str, gains: dict[str, float]) -> list[str]:
             continue
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             out.append(f'{kind}.{k} must be a finite number, got {v!r}')
-        elif k in ('kp', 'ki') and v < 0.0:
+        elif k in ('kp', 'ki', 'kv') and v < 0.0:
             out.append(f'{kind}.{k} must be >= 0, got {v}')
         elif k in ('windup_limit', 'output_limit') and v <= 0.0:
             out.append(f'{kind}.{k} must be > 0, got {v}')
@@ -148,7 +158,7 @@ class PIController:
 
 
 class ModelBasedController:
-    """Valve-model velocity feedforward with static gravity compensation, plus PI feedback.
+    """Speed-space control through the inverse valve model, with velocity and gravity feedforward.
 
     Parameters
     ----------
@@ -159,46 +169,55 @@ class ModelBasedController:
     rad_per_output_unit : float
         ``valve.rad_per_output_unit``, rad/unit.
     output_limit : float
-        Saturation of the sum, units.
-    kp, ki, windup_limit : float
-        Feedback part, as :class:`PIController` (the reset looks at the
-        feedback part only: the feedforward is not wound up).
+        Saturation, units.
+    kv : float
+        Speed per length error, 1/s.
+    ki : float
+        Speed per integrated length error, 1/s^2.
+    windup_limit : float, optional
+        An actuator's integral is reset when ``|u|`` exceeds this, units
+        (default ``output_limit``).
     """
 
     kind = 'model_based'
 
     def __init__(self, hydraulics: Hydraulics, static_load: StaticLoad, rad_per_output_unit: float,
-                 output_limit: float, kp: float = PI_GAINS['kp'], ki: float = PI_GAINS['ki'],
+                 output_limit: float, kv: float = MODEL_BASED_GAINS['kv'], ki: float = MODEL_BASED_GAINS['ki'],
                  windup_limit: float | None = None):
         self.hydraulics = hydraulics
         self.static_load = static_load
         self.rad_per_output_unit = float(rad_per_output_unit)
         self.output_limit = float(output_limit)
-        self._feedback = PIController(math.inf, kp, ki,
-                                      output_limit if windup_limit is None else windup_limit)
+        self.kv, self.ki = float(kv), float(ki)
+        self.windup_limit = float(output_limit if windup_limit is None else windup_limit)
+        self.integral = np.zeros(2)    # m s
+
+    def command(self, speeds: np.ndarray, desired: DesiredState) -> np.ndarray:
+        """Unsaturated output (units) at which the valves deliver ``speeds`` (m/s) against gravity at ``desired.q``."""
+        forces = self.static_load.actuator_forces(desired.q)
+        angles = [self.hydraulics.spool_angle_for(float(v), float(f)) for v, f in zip(speeds, forces)]
+        return np.asarray(angles) / self.rad_per_output_unit
 
     def feedforward(self, desired: DesiredState) -> np.ndarray:
-        """Output (units) at which the valves deliver ``desired.length_rates`` against gravity."""
-        forces = self.static_load.actuator_forces(desired.q)
-        angles = [self.hydraulics.spool_angle_for(float(v), float(f))
-                  for v, f in zip(desired.length_rates, forces)]
-        return np.asarray(angles) / self.rad_per_output_unit
+        """Output (units) for the setpoint's own actuator speeds ``J_l q_d_dot`` (zero error)."""
+        return self.command(desired.length_rates, desired)
 
     def update(self, error: np.ndarray, dt: float, context: DesiredState) -> np.ndarray:
         """Output (units, shape (2,)) for the length error (m), ``dt`` (s) and the setpoint state."""
         if context is None:
             raise ValueError('the model-based controller needs the DesiredState as context')
-        return saturate(self.feedforward(context) + self._feedback.feedback(error, dt),
-                        self.output_limit)
+        e = np.asarray(error, dtype=float)
+        self.integral = self.integral + e * dt
+        u = self.command(context.length_rates + self.kv * e + self.ki * self.integral, context)
+        wound = np.abs(u) > self.windup_limit
+        if self.ki and np.any(wound):
+            self.integral[wound] = 0.0            # anti-windup reset, as the PI (sec. 6.5)
+            u = self.command(context.length_rates + self.kv * e + self.ki * self.integral, context)
+        return saturate(u, self.output_limit)
 
     def reset(self) -> None:
-        """Zero the feedback integrals."""
-        self._feedback.reset()
-
-    @property
-    def integral(self) -> np.ndarray:
-        """Feedback integrals, m s."""
-        return self._feedback.integral
+        """Zero both integrals."""
+        self.integral = np.zeros(2)
 
 
 def make_controller(kind: str, *, output_limit: float, hydraulics: Hydraulics | None = None,
@@ -215,9 +234,10 @@ def make_controller(kind: str, *, output_limit: float, hydraulics: Hydraulics | 
     hydraulics, static_load, rad_per_output_unit
         Models of the model-based controller (required for it, ignored otherwise).
     **gains : float
-        ``kp``, ``ki``, ``windup_limit`` as the kind accepts; missing ones take
-        the thesis defaults (:data:`P_GAINS`, :data:`PI_GAINS`; windup_limit =
-        output_limit).
+        ``kp`` (p, pi), ``kv`` (model_based), ``ki``, ``windup_limit`` as the
+        kind accepts; missing ones take
+        the defaults (:data:`P_GAINS`, :data:`PI_GAINS`, :data:`MODEL_BASED_GAINS`;
+        windup_limit = output_limit).
 
     Raises
     ------
