@@ -241,7 +241,6 @@ def test_calibration_recovers_injected_biases():
     assert result.accepted
     np.testing.assert_allclose(result.gyro_bias, bg, atol=3 * 6e-4 / 10)
     np.testing.assert_allclose(result.accel_bias, ba, atol=3 * 0.03 / 10)
-    assert result.period == pytest.approx(0.02)
 
 
 def test_calibration_refuses_while_moving():

@@ -53,8 +53,6 @@ class CalibrationResult:
         rad/s, m/s^2 (zeros when refused).
     mean_specific_force : ndarray, shape (3,)
         Mean accelerometer sample of the window, m/s^2.
-    period : float
-        Median sample period of the window, s.
     reason : str
         Why it was refused ('' when accepted).
     """
@@ -63,7 +61,6 @@ class CalibrationResult:
     gyro_bias: np.ndarray
     accel_bias: np.ndarray
     mean_specific_force: np.ndarray
-    period: float
     reason: str
 
 
@@ -119,11 +116,11 @@ class RestCalibrator:
         period = float(np.median(np.diff(self._t)))
         if self._t[-1] - self._t[0] + period < self.limits.duration - 1e-9:
             return None
-        result = self._evaluate(period)
+        result = self._evaluate()
         self.restart()
         return result
 
-    def _evaluate(self, period: float) -> CalibrationResult:
+    def _evaluate(self) -> CalibrationResult:
         lim = self.limits
         gyro, accel = np.array(self._gyro), np.array(self._accel)
         g_mean, a_mean = gyro.mean(axis=0), accel.mean(axis=0)
@@ -140,5 +137,5 @@ class RestCalibrator:
             reason = (f'accel mean off the vertical by {np.max(np.abs(accel_bias)):.3f} m/s^2 '
                       f'> {lim.accel_bias_max} (tilted or accelerating)')
         if reason:
-            return CalibrationResult(False, np.zeros(3), np.zeros(3), a_mean, period, reason)
-        return CalibrationResult(True, g_mean, accel_bias, a_mean, period, '')
+            return CalibrationResult(False, np.zeros(3), np.zeros(3), a_mean, reason)
+        return CalibrationResult(True, g_mean, accel_bias, a_mean, '')

@@ -1,9 +1,14 @@
-"""Attitude filters on rotation matrices: the thesis's complementary filter and a bias-tracking one.
+"""Attitude filters on rotation matrices.
 
-Both keep ``F_T_S`` (S -> F) and are advanced sample by sample with the
+* :class:`ComplementaryFilter`: the thesis's filter (sec. 5.4, eq. 5.2-5.10);
+* :class:`MahonyFilter`: bias tracking, lever-arm compensation and
+  acceleration gating, on the joint;
+* :class:`InclinationFilter`: unconstrained 6-D inclination for free motion.
+
+Each keeps ``F_T_S`` (S -> F) and is advanced sample by sample with the
 bias-corrected gyro rate ``S w`` (rad/s) and the bias-corrected specific force
 ``S s`` (m/s^2), or ``None`` when the accelerometer must not be used this step.
-When built for a joint, every step ends on the joint's manifold:
+The two joint filters end every step on the joint's manifold,
 ``T <- joint.rotation(joint.from_rotation(T))`` (the joint constraint).
 """
 
@@ -30,21 +35,19 @@ def point_acceleration(omega: np.ndarray, omega_dot: np.ndarray, r: np.ndarray) 
 
 
 class _JointProjection:
-    """Projection of a rotation onto a joint's manifold (or none for free motion)."""
+    """Projection of a rotation onto a joint's manifold (``gimbaled`` or ``homokinetic``)."""
 
-    def __init__(self, joint: str | None):
+    def __init__(self, joint: str):
         self.joint_name = joint
-        self.joint = make_joint(joint) if joint is not None else None
+        self.joint = make_joint(joint)
 
     def project(self, r: np.ndarray) -> np.ndarray:
-        """The joint's attitude nearest ``r`` in the joint's own coordinates."""
-        if self.joint is None:
-            return r
+        """The joint's attitude with the joint coordinates of ``r`` (``from_rotation``)."""
         return self.joint.rotation(self.joint.from_rotation(r))
 
-    def coordinates(self, r: np.ndarray) -> np.ndarray | None:
-        """Joint coordinates q of a matrix on the manifold (None for free motion)."""
-        return None if self.joint is None else self.joint.from_rotation(r)
+    def coordinates(self, r: np.ndarray) -> np.ndarray:
+        """Joint coordinates q of a matrix on the manifold."""
+        return self.joint.from_rotation(r)
 
 
 class ComplementaryFilter(_JointProjection):
@@ -68,8 +71,6 @@ class ComplementaryFilter(_JointProjection):
 
     def __init__(self, joint: str, weight: float = 0.98, reference_period: float = 0.02):
         super().__init__(joint)
-        if joint is None:
-            raise ValueError('the thesis complementary filter needs a joint')
         self.weight = weight
         self.reference_period = reference_period
         self.rotation = np.eye(3)
@@ -150,8 +151,6 @@ class MahonyFilter(_JointProjection):
     def __init__(self, joint: str, kp: float = 1.0, ki: float = 0.02, gravity: float = 9.81,
                  accel_gate: float = 1.0, height: float = 0.0, bias_limit: float = 0.1):
         super().__init__(joint)
-        if joint is None:
-            raise ValueError('the mahony filter works on a joint; use InclinationFilter for free motion')
         self.kp = kp
         self.ki = ki
         self.gravity = gravity
@@ -247,16 +246,11 @@ class InclinationFilter:
         """``F_T_S`` (heading arbitrary)."""
         return self._delta @ self._inertial
 
-    @staticmethod
-    def coordinates(r: np.ndarray) -> None:
-        """No joint coordinates in free motion."""
-        return None
-
     def reset(self, rotation: np.ndarray) -> None:
         """Restart from ``rotation``, with no tracked bias."""
         self._inertial = orthonormalize(rotation)
         self._delta = np.eye(3)
-        self._lowpass = self._inertial[2, :] @ self._inertial.T      # = e_z
+        self._lowpass = np.array([0.0, 0.0, 1.0])                     # up, in I (= F at reset)
         self.bias = np.zeros(3)
 
     def initialise(self, specific_force: np.ndarray) -> None:
