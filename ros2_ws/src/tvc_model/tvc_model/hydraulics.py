@@ -21,29 +21,35 @@ Orifice-area curve (fig. 4.5 is not in the text; built from the geometry):
   symmetric, closed-centre valve, sec. 4 intro), so the opening edge sees
   ``h = R (u + theta_g)`` and the closing one ``h = R (u - theta_g)`` with
   ``theta_g = theta_V + valve.null_offset`` the angle from the geometric centre.
+* Metered fraction: the area is ``f A_seg`` with ``f = hydraulics.port_area_factor``
+  = 0.4.  The full segment passes 0.51 m/s (24 l/min) at full stroke and no
+  load, more than the vane pump (app. B, Eaton V10-1P3, about 11 l/min at the
+  6-pole motor's speed) can give at the 0.5 bar supply drop the thesis
+  measured at maximum actuator speed (sec. 4.3); and with it the thesis's
+  decentralized P loop (kp = 1e5 per m, 0.072 deg per unit, 50 Hz, sec. 5.2)
+  is unstable (bang-bang between the valve limits) even with no load, while
+  the thesis reports it stable with about 50 % valve output (sec. 6.1).  The
+  thesis's Cd = 0.35 was fitted with its own area curve; f = 0.4 brings the
+  full-stroke flow to 10.4 l/min (0.22 m/s), inside the pump's delivery, and
+  makes the circle of sec. 6.1.3 track within about 1 mm at about 33 % rms
+  valve output with load 1.  ``f`` and ``Cd`` only appear as a product.
 * Leakage: every orifice has the constant area ``hydraulics.leakage_area``
   added (the radial clearance between spool and bore around the port rim), so
-  no area is ever zero (sec. 4.2).  0.46 mm^2 equals a 15 um clearance along
-  the 30 mm rim of a 9.5 mm port, reasonable for a low-cost ground spool.
+  no area is ever zero (sec. 4.2).  0.18 mm^2 equals a 6 um clearance along
+  the 30 mm rim of a 9.5 mm port; the centre leakage is 0.33 l/min per valve.
 
-Why those two numbers.  Zero no-load speed needs ``p_A A_e = p_B A_c`` with no
+Why those numbers.  Zero no-load speed needs ``p_A A_e = p_B A_c`` with no
 flow into either chamber, i.e. ``(A14 / A43)^2 = A_c / A_e`` (eq. 4.2-4.6 at
 ``v = 0``): the single rod makes the null sit at a negative ``theta_g``
 (sec. 4.2).  With ``s = d ln A / d theta`` at the centre, that null is
 ``theta_g ~ -ln(A_e / A_c) / (4 s)``, so the thesis's -0.08 deg fixes
 ``s ~ 27 /rad``.  A pure segment (no leakage) gives ``s = 1.5 / u``, i.e. an
-underlap of 3.2 deg, whose chord at the centre (5.5 mm) makes the flow gain so
-high that the thesis's decentralized P loop (kp = 1e5 per m, 0.072 deg per
-unit, 50 Hz, sec. 5.2; an integrator-like plant of gain ``K_v`` closes
-``K_v * 125.7 * 0.02``, stable below 2) would be unstable around the null.
-The other branch is a small underlap with leakage: one micro-step
-(0.072 deg = 20 um of edge travel, chord 0.87 mm) and then 0.46 mm^2 of
-leakage puts the null at -0.0800 deg; the no-load speed is then 12 mm/s at
-1 deg, 78 mm/s at 3.6 deg, 0.21 m/s at 7.2 deg and 0.51 m/s at full stroke
-(14.4 deg), and the circle of sec. 6.1.3 (about 60 mm/s peak) needs a few
-degrees of opening, as fig. 6.30 suggests.  The centre leakage is then about
-0.8 l/min per valve, small against the vane pump (sec. B).
-:meth:`ValveHydraulics.null_flow_angle` reports the value the curve gives.
+underlap of 3.2 deg, whose 5.5 mm chord at the centre makes the flow gain
+around the null large.  The other branch is a small underlap with leakage:
+one micro-step (0.072 deg = 20 um of edge travel, chord 0.87 mm), and then
+the leakage above puts the null at -0.0800 deg (:meth:`ValveHydraulics.null_flow_angle`
+reports what the curve gives).  No-load speeds: 4.8 mm/s at 1 deg, 31 mm/s at
+3.6 deg, 85 mm/s at 7.2 deg, 0.22 m/s at 14.4 deg.
 
 Pressures are gauge; the tank is at ``hydraulics.tank_pressure`` (0) and the
 supply constant at 15 bar (sec. 4.3).  No chamber pressure goes below the oil's
@@ -61,9 +67,10 @@ only, :func:`friction_force`.  The parameters (platform.yaml ``friction``) are
 chosen for a 32 mm cylinder with hydraulic seals at 15 bar: kinetic (Coulomb)
 40 N and break-away 60 N (3-5 % of the 1.2 kN the supply gives on A_e),
 Stribeck speed 5 mm/s, viscous 400 N s/m (another 40 N at 0.1 m/s, the speed
-of the circle trajectory), and a tanh of width 0.2 mm/s instead of the sign at
-zero speed so that the force is continuous (a stiff but smooth damper the
-implicit integrator handles).
+of the circle trajectory), and a tanh of width 1 mm/s instead of the sign at
+zero speed so that the force is continuous.  A narrower tanh (0.2 mm/s) made
+the 2 ms integration of the circle depend on the step by 0.017 deg (sticking
+phases resolved differently); 1 mm/s is 2 % of the circle's peak speed.
 """
 
 from __future__ import annotations
@@ -208,6 +215,7 @@ class ValveHydraulics:
         self._r_spool = 0.5 * h.spool_diameter
         self._r_port = 0.5 * h.port_diameter
         self._underlap_arc = self._r_spool * h.underlap
+        self._factor = h.port_area_factor
         self._leak = h.leakage_area
         self._dp_t2 = h.transition_pressure ** 2
 
@@ -223,8 +231,8 @@ class ValveHydraulics:
             ``A12 = A43`` (supply -> B, A -> tank), m^2.
         """
         arc = self._r_spool * (theta_v + self.null_offset)
-        return (_segment_area(self._underlap_arc + arc, self._r_port) + self._leak,
-                _segment_area(self._underlap_arc - arc, self._r_port) + self._leak)
+        return (self._factor * _segment_area(self._underlap_arc + arc, self._r_port) + self._leak,
+                self._factor * _segment_area(self._underlap_arc - arc, self._r_port) + self._leak)
 
     def orifice_areas(self, theta_v):
         """Orifice areas ``(A14, A43, A12, A23)`` at spool angle ``theta_v`` (eq. 4.2 naming), m^2.

@@ -127,6 +127,7 @@ class Hydraulics:
     spool_diameter: float = _q('m', 1e-3, 0.5)
     port_diameter: float = _q('m', 1e-4, 0.1)
     underlap: float = _q('rad', 0.0, 0.2)
+    port_area_factor: float = _q('1', 0.01, 1.0)
     leakage_area: float = _q('m^2', 1e-14, 1e-4)
     bulk_modulus: float = _q('Pa', 1e7, 5e9)
     hose_volume: float = _q('m^3', 0.0, 1e-2)

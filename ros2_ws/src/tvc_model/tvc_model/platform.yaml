@@ -62,11 +62,15 @@ hydraulics:                          # ch. 4
   # spool uncovers a circular port as a circular segment (arc travel = R theta);
   # at the geometric centre every metering edge is already open by one
   # micro-step (0.072 deg = 20 um of edge travel), a small underlap that keeps
-  # the flow gain near null low enough for the 50 Hz P loop; the leakage
-  # (radial clearance, ~15 um along the 30 mm port rim) is the value that then
-  # puts the no-load null at -0.08 deg from the centre (sec. 4.2).
+  # the flow gain near null low; only 0.4 of the segment meters (the full
+  # segment would pass 24 l/min at full stroke, more than the vane pump gives
+  # at a 0.5 bar supply drop, sec. 4.3 / app. B, and would make the thesis's
+  # kp = 1e5 loop unstable); the leakage (radial clearance, ~6 um along the
+  # 30 mm port rim) is the value that then puts the no-load null at -0.08 deg
+  # from the centre (sec. 4.2).
   underlap: 1.2566370614359172e-3    # rad of spool at each metering edge
-  leakage_area: 4.56e-7              # m^2 added to every orifice (never zero)
+  port_area_factor: 0.4              # metered fraction of the geometric segment
+  leakage_area: 1.8237e-7            # m^2 added to every orifice (never zero)
   # compressible fluid model only
   bulk_modulus: 1.0e+9                # Pa, effective (oil with some entrained air and hose compliance)
   hose_volume: 2.0e-5                # m^3 per chamber line (about 1 m of 5 mm bore hose)
@@ -89,7 +93,7 @@ friction:                            # Stribeck curve (sec. 4.1, fig. 4.4); chos
   static: 60.0                       # N, breakaway
   stribeck_velocity: 0.005           # m/s
   viscous: 400.0                     # N s/m
-  smoothing_velocity: 2.0e-4         # m/s, tanh width that regularises the sign at zero speed
+  smoothing_velocity: 1.0e-3         # m/s, tanh width that regularises the sign at zero speed
 
 sensors:
   imu:                               # InvenSense MPU-6050 (sec. 5.3, data sheet)

@@ -100,8 +100,12 @@ class RigidBodyDynamics:
         self.gravity = np.asarray(platform.geometry.gravity, dtype=float)
 
     def gravity_moment(self, rotation: np.ndarray) -> np.ndarray:
-        """Moment of gravity on both centres of mass about O, in S, N m (eq. 3.27)."""
-        return self.mass_moment * np.cross([0.0, 0.0, 1.0], rotation.T @ self.gravity)
+        """Moment of gravity on both centres of mass about O, in S, N m (eq. 3.27).
+
+        ``(mP lP + mL lL) e3 x (S_T_F g)``.
+        """
+        gs = rotation.T @ self.gravity
+        return self.mass_moment * np.array([-gs[1], gs[0], 0.0])
 
     def terms(self, q: np.ndarray, qd: np.ndarray) -> DynamicsTerms:
         """Mass matrix, bias force and actuator kinematics at ``(q, q_dot)``."""
@@ -109,10 +113,14 @@ class RigidBodyDynamics:
         jw = self.joint.angular_velocity_jacobian(q)
         jwd_qd = self.joint.angular_velocity_jacobian_rate(q, qd) @ qd
         w = jw @ qd
-        iw = self.inertia @ w
-        moment = self.gravity_moment(rot) - self.inertia @ jwd_qd - np.cross(w, iw)
+        moment = self.gravity_moment(rot) - self.inertia @ jwd_qd - self._gyroscopic(w)
         mass = jw.T @ self.inertia @ jw
         return DynamicsTerms(mass, jw.T @ moment, self.kinematics.actuators(q), rot, jw, w, jwd_qd)
+
+    def _gyroscopic(self, w: np.ndarray) -> np.ndarray:
+        """``w x I_O w`` for ``I_O = diag(c1, c1, I3)``: ``(I3 - c1) w_z [w_y, -w_x, 0]``."""
+        k = (self.i3 - self.c1) * w[2]
+        return np.array([k * w[1], -k * w[0], 0.0])
 
     def acceleration(self, q: np.ndarray, qd: np.ndarray, forces: np.ndarray) -> np.ndarray:
         """Generalized acceleration ``q_ddot`` under actuator forces ``forces`` (N, along C2i -> C3i)."""
@@ -159,7 +167,7 @@ class RigidBodyDynamics:
         """
         rot = terms.rotation
         w = terms.omega
-        dh = self.inertia @ omega_dot + np.cross(w, self.inertia @ w)
+        dh = self.inertia @ omega_dot + self._gyroscopic(w)
         m_act = rot.T @ sum(f * np.cross(c3, u) for f, c3, u
                             in zip(forces, terms.actuators.c3_f, terms.actuators.axis))
         m_joint = dh - self.gravity_moment(rot) - m_act

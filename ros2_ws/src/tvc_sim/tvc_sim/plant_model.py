@@ -236,10 +236,18 @@ class PlantModel:
             raise ValueError(f'duration must be finite and positive, got {duration!r}')
         n = max(1, math.ceil(duration / self.max_step - 1e-9))
         h = duration / n
-        times = h * np.arange(1, n + 1)
+        # The spool may jump at the interval's start (a new command) and the
+        # actuator speed then relaxes over a few ms.  The multistep formula is
+        # restarted there with a graded start, h/4 (backward Euler), h/4, h/2
+        # (BDF2, step ratios 1 and 2), then h, so that no step straddles the
+        # jump and the restart's first-order error stays small.
+        sizes = np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1))
+        times = np.cumsum(sizes)
+        times[-1] = duration
         angles = self._spool_angles(spool, times)
-        for k in range(n):
-            self._step(h, angles[0, k], angles[1, k])
+        self._prev = None
+        for k in range(sizes.size):
+            self._step(float(sizes[k]), angles[0, k], angles[1, k])
         self._t += duration
         self._spool = angles[:, -1].copy()
         self.state = self._make_state()
@@ -275,10 +283,20 @@ class PlantModel:
             qd_b = a1 * qd_n + a2 * qd_m
             p_b = a1 * p_n + a2 * p_m
         bh = b * h
-        qd_pred = qd_n + h * self._qdd
-        q_pred = q_b + bh * qd_pred
-        terms = self.dynamics.terms(q_pred, qd_pred)
-        qd_new, p_new = self._solve(terms, qd_b, p_b, qd_pred, bh, (th1, th2))
+        if self._prev is None:
+            # restart (after a possible spool jump): no acceleration history to
+            # extrapolate; one corrector pass re-evaluates the kinematics at the
+            # solved point so the step's error does not depend on the jump
+            qd_pred = qd_n
+            passes = 2
+        else:
+            qd_pred = qd_n + h * self._qdd
+            passes = 1
+        for _ in range(passes):
+            q_pred = q_b + bh * qd_pred
+            terms = self.dynamics.terms(q_pred, qd_pred)
+            qd_new, p_new = self._solve(terms, qd_b, p_b, qd_pred, bh, (th1, th2))
+            qd_pred = qd_new
         self._prev = (q_n, qd_n, p_n, h)
         self._qdd = (qd_new - qd_b) / bh
         self._q = q_b + bh * qd_new
