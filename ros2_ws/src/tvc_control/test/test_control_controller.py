@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tvc_control.actuator_targets import ActuatorTargets
-from tvc_control.controllers import (ModelBasedController, PController, PIController, gain_errors,
+from tvc_control.controllers import (ModelBasedController, PController, gain_errors,
                                      make_controller)
 from tvc_control.static_load import StaticLoad
 from tvc_control.trajectories import Trajectory, TrajectorySpec
@@ -175,6 +175,10 @@ def test_model_based_gravity_compensation_opens_more_against_the_load(hydraulics
     assert outs[0] < outs[1] < outs[2]
 
 
-def test_model_based_requires_its_models():
-    with pytest.raises(ValueError, match='hydraulics'):
-        make_controller('model_based', output_limit=LIMIT)
+def test_defaults_come_from_the_platform():
+    assert make_controller('p').output_limit == LIMIT
+    c = make_controller('model_based', joint='homokinetic', load='load2')
+    assert c.static_load.mass_moment == pytest.approx(4.52 * 0.26 + 31.67 * 0.4828)   # Table 1, sec. 6.4
+    assert c.static_load.kinematics.joint.name == 'homokinetic'
+    with pytest.raises(ValueError, match='load9'):
+        make_controller('model_based', load='load9')

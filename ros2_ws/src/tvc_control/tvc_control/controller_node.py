@@ -29,10 +29,9 @@ from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import load_platform
 
 from .actuator_targets import ActuatorTargets
-from .controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, gain_errors, make_controller
+from .controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
 from .parameters import declare
 from .run_node import run
-from .static_load import StaticLoad
 
 _GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
                 'model_based': ('kv', 'ki', 'windup_limit')}
@@ -85,7 +84,6 @@ class ControllerNode(Node):
         self._period = 1.0 / rate
 
         self._targets = ActuatorTargets(PlatformKinematics(self._platform, joint))
-        self._hydraulics = None            # built on first use by the model-based controller
         self._controller = self._build({})
         self._setpoint: AttitudeSetpoint | None = None
         self._setpoint_invalid = ''
@@ -115,19 +113,9 @@ class ControllerNode(Node):
         if kind not in KINDS:
             raise ValueError(f'controller {kind!r} unknown; expected one of {list(KINDS)}')
         gains = {g: value(f'{kind}.{g}') for g in _GAIN_PARAMS[kind]}
-        problems = gain_errors(kind, {**gains, 'output_limit': value('output_limit')})
-        if problems:
-            raise ValueError('; '.join(problems))
-        load = self._platform.load(value('load'))          # ParameterError (a ValueError) if unknown
-        models = {}
-        if kind == 'model_based':
-            from tvc_model.hydraulics import ValveHydraulics   # only the model-based law needs it
-            if self._hydraulics is None:
-                self._hydraulics = ValveHydraulics(self._platform)
-            models = {'hydraulics': self._hydraulics,
-                      'static_load': StaticLoad(self._targets.kinematics, load),
-                      'rad_per_output_unit': self._platform.valve.rad_per_output_unit}
-        return make_controller(kind, output_limit=value('output_limit'), **models, **gains)
+        self._platform.load(value('load'))                 # ParameterError (a ValueError) if unknown
+        return make_controller(kind, output_limit=value('output_limit'), platform=self._platform,
+                               joint=self._targets.joint.name, load=value('load'), **gains)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         changes = {p.name: p.value for p in params}

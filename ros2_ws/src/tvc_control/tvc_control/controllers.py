@@ -36,6 +36,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from tvc_model.hydraulics import ValveHydraulics
+from tvc_model.kinematics import PlatformKinematics
+from tvc_model.params import Platform, load_platform
+
 from .actuator_targets import DesiredState
 from .static_load import StaticLoad
 
@@ -53,7 +57,7 @@ MODEL_BASED_GAINS = {'kv': 15.0, 'ki': 0.0}
 
 
 class Hydraulics(Protocol):
-    """The part of ``tvc_model.hydraulics.ValveHydraulics`` the feedforward needs."""
+    """The part of :class:`tvc_model.hydraulics.ValveHydraulics` the model-based controller needs."""
 
     def spool_angle_for(self, speed: float, external_force: float) -> float: ...
 
@@ -220,7 +224,8 @@ class ModelBasedController:
         self.integral = np.zeros(2)
 
 
-def make_controller(kind: str, *, output_limit: float, hydraulics: Hydraulics | None = None,
+def make_controller(kind: str, *, output_limit: float | None = None, platform: Platform | None = None,
+                    joint: str = 'gimbaled', load: str = 'load1', hydraulics: Hydraulics | None = None,
                     static_load: StaticLoad | None = None, rad_per_output_unit: float | None = None,
                     **gains: float) -> PController | PIController | ModelBasedController:
     """Build a controller of ``kind`` (:data:`KINDS`) from validated gains.
@@ -229,22 +234,32 @@ def make_controller(kind: str, *, output_limit: float, hydraulics: Hydraulics | 
     ----------
     kind : str
         ``p``, ``pi`` or ``model_based``.
-    output_limit : float
-        Saturation, units (``valve.output_full_scale`` for the full spool stroke).
-    hydraulics, static_load, rad_per_output_unit
-        Models of the model-based controller (required for it, ignored otherwise).
+    output_limit : float, optional
+        Saturation, units; default ``platform.valve.output_full_scale`` (the full spool stroke).
+    platform : Platform, optional
+        Source of the defaults (``load_platform()`` when omitted).
+    joint, load : str
+        For the model-based controller's default models.
+    hydraulics, static_load, rad_per_output_unit : optional
+        Models of the model-based controller (ignored by the others); when
+        omitted, ``ValveHydraulics(platform)``, ``StaticLoad`` of ``joint`` and
+        ``load``, and ``platform.valve.rad_per_output_unit``.
     **gains : float
         ``kp`` (p, pi), ``kv`` (model_based), ``ki``, ``windup_limit`` as the
-        kind accepts; missing ones take
-        the defaults (:data:`P_GAINS`, :data:`PI_GAINS`, :data:`MODEL_BASED_GAINS`;
-        windup_limit = output_limit).
+        kind accepts; missing ones take the defaults (:data:`P_GAINS`,
+        :data:`PI_GAINS`, :data:`MODEL_BASED_GAINS`; windup_limit = output_limit).
 
     Raises
     ------
     ValueError
-        On an unknown kind, an unknown, non-finite or negative gain, a
-        non-positive limit, or missing models for ``model_based``.
+        On an unknown kind, joint or load, an unknown, non-finite or negative
+        gain, or a non-positive limit.
     """
+    if output_limit is None or (kind == 'model_based' and None in (hydraulics, static_load,
+                                                                      rad_per_output_unit)):
+        platform = platform or load_platform()
+    if output_limit is None:
+        output_limit = platform.valve.output_full_scale
     problems = gain_errors(kind, {**gains, 'output_limit': output_limit})
     if problems:
         raise ValueError('; '.join(problems))
@@ -252,6 +267,10 @@ def make_controller(kind: str, *, output_limit: float, hydraulics: Hydraulics | 
         return PController(output_limit, **gains)
     if kind == 'pi':
         return PIController(output_limit, **gains)
-    if hydraulics is None or static_load is None or rad_per_output_unit is None:
-        raise ValueError('model_based needs hydraulics, static_load and rad_per_output_unit')
+    if hydraulics is None:
+        hydraulics = ValveHydraulics(platform)
+    if static_load is None:
+        static_load = StaticLoad(PlatformKinematics(platform, joint), platform.load(load))
+    if rad_per_output_unit is None:
+        rad_per_output_unit = platform.valve.rad_per_output_unit
     return ModelBasedController(hydraulics, static_load, rad_per_output_unit, output_limit, **gains)
