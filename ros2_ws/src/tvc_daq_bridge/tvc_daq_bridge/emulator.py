@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from tvc_model.params import ParameterError, Platform, load_platform
 from tvc_model.stepper import SpoolMotion
+from tvc_sim.plant_model import FLUIDS, PlantModel
 from tvc_sim.sensors import SensorModel
 from tvc_sim.spool_schedule import SpoolSchedule
 
@@ -143,39 +144,6 @@ class EmulatorStats:
     connections: int = 0
 
 
-class RestPlant:
-    """Stand-in for :class:`tvc_sim.plant_model.PlantModel` until it exists: the platform never moves.
-
-    The valves still execute their profiles (the spool is reported), the
-    joint stays at the vertical, pressures sit at the supply's half, no force.
-    """
-
-    def __init__(self, platform: Platform, joint: str, load: str):
-        self._supply = platform.hydraulics.supply_pressure
-        self.state = self._state(0.0, np.zeros(2))
-
-    def _state(self, t, spool):
-        from types import SimpleNamespace
-        z = np.zeros(2)
-        half = np.full(2, 0.5 * self._supply)
-        return SimpleNamespace(t=t, q=z, qd=z, qdd=z, alpha=0.0, beta=0.0, pressure_a=half,
-                               pressure_b=half, supply_pressure=self._supply, forces=z,
-                               spool=np.asarray(spool, dtype=float))
-
-    def advance(self, duration, spool):
-        self.state = self._state(self.state.t + duration, spool(duration))
-        return self.state
-
-
-def make_plant(platform: Platform, joint: str, load: str):
-    """The plant model (tvc_sim.plant_model.PlantModel); the rest stand-in while it is missing."""
-    try:
-        from tvc_sim.plant_model import PlantModel
-    except ImportError:
-        return RestPlant(platform, joint, load)
-    return PlantModel(platform, joint, load)
-
-
 class DaqEmulator:
     """The DAQ and its valve controllers, driving a plant model.
 
@@ -183,8 +151,9 @@ class DaqEmulator:
     ----------
     platform : Platform
         Parameters (DAQ rate, valve limits, sensors).
-    joint, load : str
-        Plant configuration (``gimbaled``/``homokinetic``; ``none``/``load1``/``load2``).
+    joint, load, fluid : str
+        Plant configuration (``gimbaled``/``homokinetic``; ``none``/``load1``/``load2``;
+        ``incompressible``/``compressible``).
     link : str, optional
         Stable symlink to the pty (replaced at every reopening).
     seed : int
@@ -204,7 +173,7 @@ class DaqEmulator:
     """
 
     def __init__(self, platform: Platform, joint: str = 'gimbaled', load: str = 'none',
-                 link: str | None = None, seed: int = 0, corrupt_probability: float = 0.0,
+                 fluid: str = 'incompressible', link: str | None = None, seed: int = 0, corrupt_probability: float = 0.0,
                  drop_probability: float = 0.0, disconnect_after: float | None = None,
                  reconnect_after: float = 1.0, clock_start_us: int = 0,
                  spool_encoders: bool = False, plant=None):
@@ -219,7 +188,7 @@ class DaqEmulator:
         self.period = platform.daq.period
         self.period_us = round(self.period * 1e6)
         self.joint = joint
-        self.plant = plant if plant is not None else make_plant(platform, joint, load)
+        self.plant = plant if plant is not None else PlantModel(platform, joint, load, fluid)
         self.sensors = SensorModel(platform, seed, joint)
         self._spool_counts = FrameCalibrator(platform).spool_counts
         self._spool_encoders = spool_encoders
@@ -265,40 +234,43 @@ class DaqEmulator:
         """One DAQ period: execute the commands received, advance the plant, send the sample set."""
         if self._k == 0 and self.stats.ticks == 0:
             self._send()                     # the sample at t = 0
-        self._receive()
-        self._watch()
+        if not self._receive():
+            self._watch()
         t0 = self.t
         self.plant.advance(self.period, lambda tau: np.array([v.angle(t0 + tau) for v in self._valves]))
         self._k += 1
         self.stats.ticks += 1
         self._send()
 
-    def _receive(self) -> None:
+    def _receive(self) -> bool:
+        """Execute the valve frames received since the last period; whether one was valid."""
+        valid = False
         for f in self._decoder.feed(self.port.read()):
             with self._lock:
                 self.received.append((self.stats.connections, f))
-            self._execute(f)
+            valid |= self._execute(f)
+        return valid
 
-    def _execute(self, f: p.ValveFrame) -> None:
+    def _execute(self, f: p.ValveFrame) -> bool:
         now = self.t
         if f.null:
             for v in self._valves:
                 v.retarget(now, 0.0)
             self.stats.null_commands += 1
             self._accepted(f, null=True)
-            return
+            return True
         start = now
         if f.flags & p.FLAG_REPLY_VALID:
             age_us = (self.t_us - f.t_start_us) % p.DAQ_CLOCK_MODULO
             if age_us > self.period_us:      # older than one period (or from the future): stale
                 self.stats.stale_commands += 1
-                return
+                return False
             start = now - age_us * 1e-6
         p_max, v_max, a_max = self._limits
         if any(abs(w.target) > p_max or abs(w.start_velocity) > v_max
                or any(abs(a) > a_max for _, a in w.segments) for w in f.valves):
             self.stats.rejected_commands += 1
-            return
+            return False
         step = self.valve.step_angle
         for sched, wire in zip(self._valves, f.valves):
             _, _, target, durations, accelerations = from_wire(wire, self.valve)
@@ -311,6 +283,7 @@ class DaqEmulator:
                 sched.command(start, SpoolMotion(pos, vel, target, durations, accelerations))
         self.stats.commands += 1
         self._accepted(f, null=False)
+        return True
 
     def _accepted(self, f: p.ValveFrame, null: bool) -> None:
         self._last_cmd_seq = f.seq
@@ -318,7 +291,12 @@ class DaqEmulator:
         self._null, self._watchdog = null, False
 
     def _watch(self) -> None:
-        """Firmware watchdog: no valid valve frame for WATCHDOG_PERIODS periods -> null."""
+        """Firmware watchdog, after a period without a valid valve frame: null after WATCHDOG_PERIODS.
+
+        Armed by the first valve frame (the valves rest at the null before it).
+        """
+        if self._last_cmd_seq is None:
+            return
         self._periods_without_command += 1
         if self._periods_without_command > p.WATCHDOG_PERIODS and not self._watchdog:
             for v in self._valves:
@@ -434,6 +412,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--platform-file', default='', help='platform YAML (default: the packaged one)')
     ap.add_argument('--joint', default='gimbaled', choices=('gimbaled', 'homokinetic'))
     ap.add_argument('--load', default='none', help='load name of platform.yaml (none, load1, load2)')
+    ap.add_argument('--fluid', default='incompressible', choices=FLUIDS, help='plant fluid model')
     ap.add_argument('--seed', type=int, default=0, help='sensor noise and fault injection seed')
     ap.add_argument('--corrupt-probability', type=float, default=0.0, help='per written byte')
     ap.add_argument('--drop-probability', type=float, default=0.0, help='per sensor frame')
@@ -451,7 +430,7 @@ def main(args=None) -> int:
     try:
         platform = load_platform(ns.platform_file or None)
         platform.load(ns.load)
-        emu = DaqEmulator(platform, ns.joint, ns.load, ns.link, ns.seed, ns.corrupt_probability,
+        emu = DaqEmulator(platform, ns.joint, ns.load, ns.fluid, ns.link, ns.seed, ns.corrupt_probability,
                           ns.drop_probability, ns.disconnect_after, ns.reconnect_after,
                           ns.clock_start_us, ns.spool_encoders)
     except (ParameterError, ValueError) as exc:

@@ -55,6 +55,7 @@ from .stream import StreamDecoder
 from .valve_wire import ProfileError, to_wire
 
 JOINT_NAMES = ['gimbal_alpha_joint', 'gimbal_beta_joint']
+BASE_FRAME = 'base_link'            # frame of actuators/state, as the plant simulator
 #: How many published sample sets are remembered to match a command's stamp.
 STAMP_MEMORY = 64
 LATENCY_MEMORY = 2000
@@ -265,6 +266,7 @@ class SerialBridgeNode(LifecycleNode):
             self._pubs['joints'].publish(js)
         a = ActuatorState()
         a.header.stamp = stamp
+        a.header.frame_id = BASE_FRAME
         a.pressure_a = [float(x) for x in m.pressure_a]
         a.pressure_b = [float(x) for x in m.pressure_b]
         a.supply_pressure = m.supply_pressure
