@@ -408,7 +408,9 @@ class PlantNode(Node):
             self._tick_timer.cancel()
         self.finished = True
         self.get_logger().info(f'duration reached after {self.step} steps '
-                               f'({self.stats["missed"]} missed, {self.stats["rejected"]} rejected)')
+                               f'({self.stats["missed"]} missed, {self.stats["rejected"]} rejected, '
+                               f'{self.stats["discarded"]} discarded, {self.stats["resynchronised"]} '
+                               're-synchronised commands)')
 
     # ------------------------------------------------------------------ messages
     def _publish_set(self, stamp_ns: int) -> None:
