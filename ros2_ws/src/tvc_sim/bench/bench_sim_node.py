@@ -28,6 +28,7 @@ from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_model.stepper import StepperPlanner
 from tvc_sim.plant_node import PlantNode
+from tvc_testing.fixtures import next_domain_id
 
 SIM_SECONDS = 5.0
 THETA = math.radians(10.0)
@@ -64,7 +65,7 @@ class Responder(Node):
 def run(joint: str, fluid: str) -> tuple[np.ndarray, float, dict]:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=int(os.environ.get('TVC_BENCH_DOMAIN', '77')))
+    rclpy.init(context=ctx, domain_id=next_domain_id())   # a domain of its own, like the tests
     try:
         platform = load_platform()
         ex = SingleThreadedExecutor(context=ctx)
