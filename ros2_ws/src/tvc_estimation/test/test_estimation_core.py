@@ -346,3 +346,16 @@ def test_config_errors_name_the_parameter():
         est.retune(joint='gimbaled')
     est.retune(weight=0.9)
     assert est.filter.weight == 0.9
+
+
+def test_inclination_mode_calibrates_the_gyro_only_and_accepts_a_tilted_rest():
+    """Free motion has no known rest attitude: a tilted start is a valid rest window, the
+    accelerometer bias stays zero and the estimate starts at the measured tilt."""
+    est = AttitudeEstimator(PLATFORM, EstimatorConfig(filter='inclination'))
+    truth = rotation_vector_matrix(np.array([0.3, -0.2, 0.7]))
+    bg = np.array([0.004, -0.003, 0.002])
+    out = feed(est, [(k * 0.02, bg, at_rest_force(truth)) for k in range(100)])
+    assert out[-1].status & Attitude.STATUS_CALIBRATED
+    np.testing.assert_allclose(est.gyro_bias, bg, atol=1e-12)
+    np.testing.assert_allclose(est.accel_bias, 0.0, atol=0)
+    assert math.acos(np.clip(out[-1].rotation[2] @ truth[2], -1, 1)) < 1e-9
