@@ -186,6 +186,7 @@ def test_nan_inputs_are_rejected_and_counted(node_factory, executor):
     assert spin_until(executor, lambda: rig.demands and rig.demands[-1].status == ValveDemand.STATUS_INVALID_INPUT)
     assert rig.node.counts['rejected_attitude'] == 1 and list(rig.demands[-1].output) == [0.0, 0.0]
     assert 'non-finite' in rig.demands[-1].reason
+    assert all(math.isfinite(v) for v in (*rig.demands[-1].length_desired, *rig.demands[-1].length_actual))
     rig.tick(2.02)
     rig.send_setpoint(2.02, math.inf, 0.0)
     assert rig.node.counts['rejected_setpoint'] == 1
@@ -208,7 +209,10 @@ def test_no_setpoint_yet_is_not_ready(node_factory, executor):
     rig.tick(1.0)
     d = rig.send_attitude(1.0, 0.0, 0.0)
     assert d.status == ValveDemand.STATUS_NOT_READY and list(d.output) == [0.0, 0.0]
-    assert all(math.isfinite(v) for v in d.length_actual)
+    # every field filled: hold where the table is (desired = actual, error 0)
+    np.testing.assert_allclose(d.length_actual, PlatformKinematics(PLATFORM, 'gimbaled').lengths_for(0.0, 0.0))
+    np.testing.assert_allclose(d.length_desired, d.length_actual)
+    assert list(d.length_error) == [0.0, 0.0] and list(d.spool_angle) == [0.0, 0.0]
 
 
 def test_invalid_gains_at_start_up_and_on_change(node_factory):

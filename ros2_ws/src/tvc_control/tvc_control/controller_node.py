@@ -88,6 +88,7 @@ class ControllerNode(Node):
         self._setpoint: AttitudeSetpoint | None = None
         self._setpoint_invalid = ''
         self._last_attitude: float | None = None   # stamp of the last valid attitude, s
+        self._last_actual = self._targets.kinematics.neutral_length.copy()   # m
         self._started: float | None = None   # first clock reading, s
         self._reset_pending = False
         self.counts = {'demands': 0, 'null_demands': 0, 'rejected_attitude': 0, 'rejected_setpoint': 0,
@@ -151,7 +152,7 @@ class ControllerNode(Node):
         now = self._now()
         limit = self._stale_periods * self._period
         q = self._targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
-        actual = self._targets.actual_lengths(q)
+        actual = self._last_actual = self._targets.actual_lengths(q)
         sp = self._setpoint
         desired = (self._targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
                    if sp is not None and not self._setpoint_invalid else None)
@@ -187,11 +188,16 @@ class ControllerNode(Node):
         return ns * 1e-9 if ns else None
 
     def _null(self, stamp, status: int, why: str, desired=None, actual=None) -> None:
+        """Publish output 0 (valves at the null: the actuators hold).
+
+        Unknown lengths are filled, not NaN: the actual length by the last
+        valid measurement (the neutral length before any), the desired one by
+        the actual (the null demand asks to hold where the table is).
+        """
         self.get_logger().warning(f'null demand: {why}', throttle_duration_sec=1.0)
         self._reset_pending = True
-        nan = np.full(2, math.nan)
-        self._publish(stamp, np.zeros(2), nan if desired is None else desired.lengths,
-                      nan if actual is None else actual, status, why)
+        actual = self._last_actual if actual is None else actual
+        self._publish(stamp, np.zeros(2), actual if desired is None else desired.lengths, actual, status, why)
 
     def _publish(self, stamp, output: np.ndarray, desired: np.ndarray, actual: np.ndarray,
                  status: int, why: str) -> None:
