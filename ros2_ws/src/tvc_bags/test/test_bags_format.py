@@ -148,8 +148,11 @@ def test_written_files_follow_rosbag2_mcap_conventions(tmp_path, compression):
             assert len(s.chunk_indexes) > 1
             assert all(ci.compression == compression and ci.message_index_offsets
                        for ci in s.chunk_indexes)
-            rec = [m for m in r.iter_metadata() if m.name == 'rosbag2']
-            assert yaml.safe_load(rec[-1].metadata['serialized_metadata'])['version'] == 9
+            assert [m.name for m in r.iter_metadata()] == ['rosbag2', 'rosbag2']  # open, close
+    # each file's last rosbag2 record holds the bag's metadata up to that file
+    per_file = BagReader(out).file_metadata()
+    assert [len(d['relative_file_paths']) for d in per_file] == [1, 2, 3]
+    assert all(d['version'] == 9 and d['ros_distro'] == 'jazzy' for d in per_file)
 
     # decoded by mcap-ros2-support, field values
     dec = []

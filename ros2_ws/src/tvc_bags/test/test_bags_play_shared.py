@@ -125,3 +125,13 @@ def test_types_not_installed_are_skipped(node_factory):
     with pytest.raises(ValueError, match='nothing to play'):
         node_factory(BagPlayer, parameter_overrides=[
             Parameter('bag', value=str(SHARED / 'cdr_test'))])
+
+
+def test_loop_plays_again(node_factory, executor):
+    bag = SHARED / 'only_topics.mcap'
+    reader, player, got = _play(node_factory, executor, bag, loop=True, rate=1000.0)
+    player.resume()
+    n = len(_expected(reader)['/parameter_events'])
+    assert spin_until(executor, lambda: len(got['/parameter_events']) >= 3 * n, 10.0)
+    player.stop()
+    assert got['/parameter_events'][:3 * n] == _expected(reader)['/parameter_events'] * 3

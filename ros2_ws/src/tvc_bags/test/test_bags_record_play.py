@@ -26,7 +26,7 @@ from tvc_testing.fixtures import spin_until
 from tvc_bags.cdr import encode
 from tvc_bags.player_node import BagPlayer
 from tvc_bags.reader import BagReader
-from tvc_bags.recorder_node import BagRecorder
+from tvc_bags.recorder_node import BagRecorder, start_recording
 
 N = 15
 TOPICS = {'/rec/attitude': Attitude, '/rec/sim/ground_truth': GroundTruth, '/rec/chatter': String}
@@ -152,9 +152,10 @@ def test_log_time_is_the_node_clock_under_sim_time(node_factory, executor, tmp_p
     clock_src = node_factory('clock_source')
     clock_pub = clock_src.create_publisher(Clock, '/clock', 10)
     t_sim = 123_456_789_000
-    rec = node_factory(BagRecorder, parameter_overrides=[
-        Parameter('output', value=str(out)), Parameter('topics', value=['/rec/chatter']),
-        Parameter('polling_interval', value=0.05), Parameter('use_sim_time', value=True)])
+    rec = node_factory(start_recording, output=str(out), topics=['chatter'], namespace='/rec',
+                       use_sim_time=True,
+                       parameter_overrides=[Parameter('polling_interval', value=0.05)])
+    assert rec.selection.topics == ('/rec/chatter',)
     msg = Clock()
     msg.clock.sec, msg.clock.nanosec = divmod(t_sim, 1_000_000_000)
 
@@ -186,3 +187,20 @@ def test_recorder_rejects_bad_parameters(node_factory, tmp_path):
     with pytest.raises(FileExistsError):
         node_factory(BagRecorder, parameter_overrides=[
             Parameter('output', value=str(tmp_path / 'exists')), Parameter('all_topics', value=True)])
+
+
+def test_config_file_matches_the_nodes(node_factory, tmp_path):
+    import yaml
+    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / 'config' / 'bags.yaml').read_text())
+    rec_p = dict(cfg['recorder']['ros__parameters'], output=str(tmp_path / 'c'), all_topics=True)
+    rec = node_factory(BagRecorder, parameter_overrides=[Parameter(k, value=v)
+                                                         for k, v in rec_p.items()])
+    assert {k: rec.get_parameter(k).value for k in rec_p} == rec_p
+    rec.close()
+    with pytest.raises(ValueError, match='nothing to play'):   # that bag is empty
+        node_factory(BagPlayer, parameter_overrides=[Parameter('bag', value=str(tmp_path / 'c'))])
+    play_p = dict(cfg['player']['ros__parameters'], bag='/work/shared/data/rosbag2/talker',
+                  start_paused=True)
+    player = node_factory(BagPlayer, parameter_overrides=[Parameter(k, value=v)
+                                                          for k, v in play_p.items()])
+    assert {k: player.get_parameter(k).value for k in play_p} == play_p

@@ -1,15 +1,16 @@
 """QoS profiles as rosbag2 stores them (``offered_qos_profiles``), without rclpy.
 
-A profile is a plain dict with rosbag2's keys::
+In memory a profile is a *normalized* dict: policies as rmw enum integers (the
+same values as rclpy's policy enums), durations as int nanoseconds::
 
-    {'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
-     'durability': 'volatile', 'deadline': {'sec': 0, 'nsec': 0},
-     'lifespan': {...}, 'liveliness': 'automatic',
-     'liveliness_lease_duration': {...}, 'avoid_ros_namespace_conventions': False}
+    {'history': 1, 'depth': 10, 'reliability': 1, 'durability': 2,
+     'deadline': 0, 'lifespan': 0, 'liveliness': 1, 'liveliness_lease_duration': 0,
+     'avoid_ros_namespace_conventions': False}
 
-Metadata version 9 (Jazzy) writes the policies as rmw's strings; versions <= 8
-wrote the rmw enum integers.  :func:`parse_profiles` reads both.  The integer
-values are rmw's (``rmw/types.h``), the same as rclpy's policy enums.
+On disk, metadata version 9 (Jazzy) writes the policies as rmw's strings
+(``keep_last``, ``reliable``, ...) and durations as ``{sec, nsec}``
+(:func:`to_v9`); versions <= 8 wrote the integers.  :func:`parse_profiles`
+reads both.
 """
 
 from __future__ import annotations

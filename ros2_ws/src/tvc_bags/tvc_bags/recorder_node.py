@@ -182,6 +182,38 @@ class BagRecorder(Node):
         super().destroy_node()
 
 
+def start_recording(output: str, topics=(), *, regex: str = '', all_topics: bool = False,
+                    use_sim_time: bool = False, compression: str = 'zstd',
+                    **node_kwargs) -> BagRecorder:
+    """Create a recorder node in-process (the caller spins it and calls ``close()``).
+
+    Parameters
+    ----------
+    output : str
+        Bag directory to create.
+    topics : iterable of str
+        Topics (relative names resolve in the node's namespace).
+    regex, all_topics, use_sim_time, compression
+        As the ``record`` options.
+    **node_kwargs
+        Passed to ``Node`` (``context=``, ``namespace=``, ...).
+
+    Examples
+    --------
+    >>> rec = start_recording('run1', ['attitude', 'valves/demand'], namespace='tvc',
+    ...                       context=ctx, use_sim_time=True)       # doctest: +SKIP
+    >>> executor.add_node(rec); ...; print(rec.close())            # doctest: +SKIP
+    """
+    params = [Parameter('output', value=str(output)),
+              Parameter('topics', value=list(topics) or ['']),
+              Parameter('regex', value=regex), Parameter('all_topics', value=all_topics),
+              Parameter('compression', value=compression)]
+    if use_sim_time:
+        params.append(Parameter('use_sim_time', value=True))
+    node_kwargs['parameter_overrides'] = params + list(node_kwargs.get('parameter_overrides', []))
+    return BagRecorder(**node_kwargs)
+
+
 def main(args: list[str] | None = None) -> int:
     """``record`` entry point; SIGINT/SIGTERM stop and finalize the bag."""
     argv = sys.argv if args is None else args
