@@ -7,8 +7,11 @@ the circle theta = 10 deg, phi = pi t (sec. 6.1).  The figure is the time the
 plant spends per step inside the node (apply the command, integrate one
 period, sample the sensors, publish), not the round trip.
 
-Prints ``plant_node_step_compute_p50``, ``..._p99`` (ms) and the lock-step
-real-time factor of the whole in-process loop.
+Prints ``plant_node_step_compute_p50``, ``..._p99`` (wall ms per step, what
+the real-time margin depends on; sensitive to other load on the machine),
+``plant_node_step_cpu_p50``, ``..._p99`` (CPU ms of the executing thread per
+step, insensitive to preemption) and the lock-step real-time factor of the
+whole in-process loop.
 """
 
 import math
@@ -62,7 +65,7 @@ class Responder(Node):
         self.pub.publish(cmd)
 
 
-def run(joint: str, fluid: str) -> tuple[np.ndarray, float, dict]:
+def run(joint: str, fluid: str) -> tuple[np.ndarray, np.ndarray, float, dict]:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     ctx = Context()
     rclpy.init(context=ctx, domain_id=next_domain_id())   # a domain of its own, like the tests
@@ -80,6 +83,7 @@ def run(joint: str, fluid: str) -> tuple[np.ndarray, float, dict]:
             ex.spin_once(timeout_sec=0.05)
         wall = time.monotonic() - t0
         times = np.fromiter(plant.compute_times, float)
+        cpu = np.fromiter(plant.compute_cpu_times, float)
         stats = dict(plant.stats)
         sim = plant.step * plant.period
         ex.remove_node(plant)
@@ -87,17 +91,19 @@ def run(joint: str, fluid: str) -> tuple[np.ndarray, float, dict]:
         plant.destroy_node()
         responder.destroy_node()
         ex.shutdown()
-        return times, sim / wall, stats
+        return times, cpu, sim / wall, stats
     finally:
         ctx.try_shutdown()
 
 
 def main():
-    times, rtf, stats = run('gimbaled', 'incompressible')
+    times, cpu, rtf, stats = run('gimbaled', 'incompressible')
     if stats['missed'] or stats['rejected'] or stats['resynchronised']:
         print(f'# warning: {stats}')
     print(f'plant_node_step_compute_p50: {np.percentile(times, 50) * 1e3:.3f} ms')
     print(f'plant_node_step_compute_p99: {np.percentile(times, 99) * 1e3:.3f} ms')
+    print(f'plant_node_step_cpu_p50: {np.percentile(cpu, 50) * 1e3:.3f} ms')
+    print(f'plant_node_step_cpu_p99: {np.percentile(cpu, 99) * 1e3:.3f} ms')
     print(f'plant_node_lockstep_loop_rtf: {rtf:.2f} x')
 
 

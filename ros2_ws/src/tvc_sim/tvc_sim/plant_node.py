@@ -125,7 +125,8 @@ class PlantNode(Node):
         # counters and state of the step loop
         self.step = 0                  # index of the last published sensor set
         self.stats = {'steps': 0, 'missed': 0, 'rejected': 0, 'discarded': 0, 'resynchronised': 0}
-        self.compute_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)
+        self.compute_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)      # wall s per step
+        self.compute_cpu_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)  # thread CPU s per step
         self.finished = False
         self._started = False
         self._awaiting = False         # lockstep: set `step` published, its command not yet executed
@@ -356,7 +357,7 @@ class PlantNode(Node):
         self.model.advance(self.period, spool)
 
     def _advance_lockstep(self, msg: ValveCommand | None) -> None:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         t0 = self.t_ns(self.step) * 1e-9
         if not self._apply(msg, t0):
             self._null(t0)
@@ -364,7 +365,7 @@ class PlantNode(Node):
         self.step += 1
         self.stats['steps'] += 1
         self._publish_set(self.t_ns(self.step))
-        self.compute_times.append(time.perf_counter() - start)
+        self._record_compute(start, cpu)
         self._await_command()
 
     def _on_tick(self) -> None:
@@ -375,7 +376,7 @@ class PlantNode(Node):
         planners that time their profiles from the stamps then agree exactly
         with the plant's own period.
         """
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         if not self._started:
             self._started = True
             self._rt_origin_ns = self.get_clock().now().nanoseconds
@@ -397,7 +398,7 @@ class PlantNode(Node):
         self.step += 1
         self.stats['steps'] += 1
         self._publish_set(self._rt_origin_ns + self.t_ns(self.step))
-        self.compute_times.append(time.perf_counter() - start)
+        self._record_compute(start, cpu)
         if self._last_step is not None and self.step >= self._last_step:
             self._finish()
 
@@ -481,15 +482,21 @@ class PlantNode(Node):
         g.potential_energy = float(s.potential_energy)
         return g
 
-    def compute_percentiles(self) -> tuple[float, float, float]:
-        """(p50, p99, max) of the compute time per step over the window, s (NaN when empty)."""
-        if not self.compute_times:
+    def _record_compute(self, start: float, cpu: float) -> None:
+        self.compute_times.append(time.perf_counter() - start)
+        self.compute_cpu_times.append(time.thread_time() - cpu)
+
+    def compute_percentiles(self, cpu: bool = False) -> tuple[float, float, float]:
+        """(p50, p99, max) of the wall (or thread CPU) time per step over the window, s; NaN when empty."""
+        times = self.compute_cpu_times if cpu else self.compute_times
+        if not times:
             return math.nan, math.nan, math.nan
-        c = np.fromiter(self.compute_times, float)
+        c = np.fromiter(times, float)
         return float(np.percentile(c, 50)), float(np.percentile(c, 99)), float(c.max())
 
     def _publish_diagnostics(self) -> None:
         p50, p99, cmax = self.compute_percentiles()
+        cpu50, cpu99, _ = self.compute_percentiles(cpu=True)
         st = DiagnosticStatus()
         st.name = f'{self.get_name()}: plant simulator'
         st.hardware_id = 'tvc_sim'
@@ -500,7 +507,8 @@ class PlantNode(Node):
         values = {'mode': self.mode, 'joint': self.joint, 'step': self.step,
                   'sim_time': f'{self.t_ns(self.step) * 1e-9:.3f}', **self.stats,
                   'compute_p50_ms': f'{p50 * 1e3:.3f}', 'compute_p99_ms': f'{p99 * 1e3:.3f}',
-                  'compute_max_ms': f'{cmax * 1e3:.3f}', 'finished': self.finished}
+                  'compute_max_ms': f'{cmax * 1e3:.3f}', 'compute_cpu_p50_ms': f'{cpu50 * 1e3:.3f}',
+                  'compute_cpu_p99_ms': f'{cpu99 * 1e3:.3f}', 'finished': self.finished}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
