@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from tvc_bags.cli import parse_play_args, parse_record_args, parse_remaps, record_command
+from tvc_bags.cli import (parse_play_args, parse_record_args, parse_remaps, record_command,
+                          split_remap_args)
 from tvc_bags.playback import PlaybackClock
 from tvc_bags.selection import TopicSelection, fully_qualified, is_hidden
 
@@ -74,6 +75,11 @@ def test_command_lines():
     assert (q['rate'], q['clock_rate'], q['loop'], q['remap'], q['topics']) == \
         (2.0, 40.0, True, ['a:=b'], ['/x'])
     assert parse_play_args(['bag', '--clock', '100'])['clock_rate'] == 100.0
+    argv, rules = split_remap_args(['play', 'bag', '-m', '/a:=/b', 'c:=d', '-r', '2',
+                                    '--ros-args', '-r', 'x:=y'])
+    assert argv == ['play', 'bag', '-r', '2', '--ros-args', '-r', 'x:=y']
+    assert rules == ['/a:=/b', 'c:=d']
+    assert parse_play_args(argv[1:4], rules)['remap'] == rules
     assert parse_remaps(['/a:=/b']) == {'/a': '/b'}
     with pytest.raises(ValueError):
         parse_remaps(['/a=/b'])

@@ -142,9 +142,44 @@ def play_parser() -> argparse.ArgumentParser:
     return p
 
 
-def parse_play_args(argv: Sequence[str]) -> dict:
-    """Player parameters from the command line (``argv`` without ROS arguments)."""
+def split_remap_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """Take the values of ``-m/--remap`` out of ``argv`` before rcl sees them.
+
+    rcl reads any bare ``from:=to`` argument as a (deprecated) node remapping and
+    ``remove_ros_args`` drops it, so the rules must be removed first.
+
+    Returns
+    -------
+    argv : list of str
+        The arguments without the remap option and its values.
+    rules : list of str
+        The ``from:=to`` rules.
+    """
+    argv = list(argv)
+    out: list[str] = []
+    rules: list[str] = []
+    taking = False
+    for k, arg in enumerate(argv):
+        if arg == '--ros-args':          # ROS arguments: leave them (and what follows) alone
+            out.extend(argv[k:])
+            break
+        if arg in ('-m', '--remap'):
+            taking = True
+        elif taking and ':=' in arg and not arg.startswith('-'):
+            rules.append(arg)
+        else:
+            taking = False
+            out.append(arg)
+    return out, rules
+
+
+def parse_play_args(argv: Sequence[str], remaps: Sequence[str] = ()) -> dict:
+    """Player parameters from the command line (``argv`` without ROS arguments).
+
+    ``remaps`` are rules :func:`split_remap_args` took out before rcl saw them.
+    """
     a = play_parser().parse_args(list(argv))
+    a.remap = list(a.remap) + list(remaps)
     return {'bag': a.bag, 'rate': a.rate, 'start_offset': a.start_offset, 'loop': a.loop,
             'topics': _string_array(a.topics), 'remap': _string_array(a.remap), 'clock_rate': a.clock,
             'start_paused': a.start_paused, 'delay': a.delay}

@@ -30,7 +30,7 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from .cli import parse_play_args, parse_remaps
+from .cli import parse_play_args, parse_remaps, split_remap_args
 from .msgtypes import message_class
 from .playback import PlaybackClock
 from .qos import playback_profile
@@ -265,10 +265,10 @@ class BagPlayer(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``play`` entry point: exits when the bag has played (not with ``--loop``)."""
-    argv = sys.argv if args is None else args
+    argv, remaps = split_remap_args(sys.argv if args is None else args)
     rclpy.init(args=argv)
     try:
-        params = parse_play_args(remove_ros_args(argv)[1:])
+        params = parse_play_args(remove_ros_args(argv)[1:], remaps)
         node = BagPlayer(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
     except SystemExit:
         rclpy.try_shutdown()
