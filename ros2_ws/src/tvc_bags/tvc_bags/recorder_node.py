@@ -4,9 +4,10 @@ Polls the graph every ``polling_interval`` for topics the selection takes and,
 once a topic has a publisher, subscribes to it raw (the serialized CDR bytes,
 the type taken from the graph) with the QoS rosbag2 requests
 (``adapt_request_to_offers``: reliable / transient-local only when every
-publisher offers it).  Each message is written with log_time = receive time on
-the node clock (sim time when ``use_sim_time``) and publish_time = the
-middleware's source timestamp.  SIGINT and SIGTERM finalize the bag (MCAP
+publisher offers it).  Each message is written with log_time = receive time
+(the middleware's receive timestamp; the node clock when it runs on sim time,
+as rosbag2 Jazzy does) and publish_time = the middleware's source timestamp.
+SIGINT and SIGTERM finalize the bag (MCAP
 summary, ``metadata.yaml``) and print what was recorded.
 """
 
@@ -165,7 +166,14 @@ class BagRecorder(Node):
         self.get_logger().info(f'subscribed to {name} [{type_name}]')
 
     def _record(self, topic: str, data: bytes, info: dict) -> None:
-        log_time = self.get_clock().now().nanoseconds
+        # rosbag2's recorder: receive time from the middleware, or the node clock when
+        # it runs on sim time; send time from the middleware.
+        clock = self.get_clock()
+        received = info.get('received_timestamp')
+        if clock.ros_time_is_active or not received:
+            log_time = clock.now().nanoseconds
+        else:
+            log_time = int(received)
         publish_time = int(info.get('source_timestamp') or log_time)
         with self._lock:
             if not self.writer.closed:

@@ -177,8 +177,8 @@ class BagWriter:
         if f.message_count == 0:
             return
         by_size = self._max_size and self._size_estimate() >= self._max_size
-        by_time = (self._max_duration_ns
-                   and log_time - f.starting_time >= self._max_duration_ns)
+        by_time = (self._max_duration_ns  # strictly longer, as rosbag2's should_split_bagfile
+                   and log_time - f.starting_time > self._max_duration_ns)
         if by_size or by_time:
             self._close_file()
             self._open_file()
