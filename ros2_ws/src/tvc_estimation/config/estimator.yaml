@@ -10,6 +10,8 @@ estimator:
     mahony_kp: 1.0               # 1/s, tilt correction (time constant 1 s, like w = 0.98 at 50 Hz)
     mahony_ki: 0.02              # 1/s^2, gyro-bias tracking
     accel_gate: 1.0              # m/s^2, accelerometer rejected when | |s| - g | is larger (mahony)
+    innovation_scale: 0.05236    # rad (3 deg), mahony gain halved at this up-direction innovation
+    recovery_time: 1.0           # s, a disagreement this long is not a transient: full gain again
     inclination_kp: 0.7          # 1/s, free-motion filter (tuned on BROAD, see bench_estimation_broad.py)
     inclination_ki: 0.002        # 1/s^2
     inclination_tau: 3.0         # s, accelerometer low-pass in the inertial frame (VQF's default)

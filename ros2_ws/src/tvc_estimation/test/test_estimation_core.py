@@ -359,3 +359,41 @@ def test_inclination_mode_calibrates_the_gyro_only_and_accepts_a_tilted_rest():
     np.testing.assert_allclose(est.gyro_bias, bg, atol=1e-12)
     np.testing.assert_allclose(est.accel_bias, 0.0, atol=0)
     assert math.acos(np.clip(out[-1].rotation[2] @ truth[2], -1, 1)) < 1e-9
+
+
+def test_mahony_robust_weight_ignores_a_transient_but_recovers_from_a_persistent_error():
+    up = np.array([0.0, 0.0, G])
+    spike = at_rest_force(gimbal_matrix(math.radians(10.0), 0.0))   # one sample 10 deg off
+    moved = {}
+    for name, f in (('thesis', ComplementaryFilter('gimbaled')), ('mahony', MahonyFilter('gimbaled'))):
+        f.reset(np.eye(3))
+        f.update(0.02, np.zeros(3), up)
+        f.update(0.02, np.zeros(3), spike)
+        moved[name] = abs(f.coordinates(f.rotation)[0])
+    # thesis: (1 - w) of the 10 deg; mahony: kp dt / (1 + (10/3)^2) of it
+    assert moved['thesis'] == pytest.approx(0.02 * math.radians(10.0), rel=0.02)
+    assert moved['mahony'] < 0.1 * moved['thesis']
+    # a persistent 20 deg disagreement (wrong start) is resolved at the full gain
+    f = MahonyFilter('gimbaled', kp=1.0, ki=0.0)
+    truth = gimbal_matrix(math.radians(20.0), math.radians(-5.0))
+    f.reset(np.eye(3))
+    for _ in range(int(12.0 / 0.02)):
+        f.update(0.02, np.zeros(3), at_rest_force(truth))
+    assert np.linalg.norm(Rotation_log(truth.T @ f.rotation)) < math.radians(0.01)
+
+
+def test_core_defaults_match_the_node_config():
+    """config/estimator.yaml (the node's defaults) and EstimatorConfig (the core's) agree."""
+    from pathlib import Path
+
+    import yaml
+    cfg = yaml.safe_load((Path(__file__).parents[1] / 'config' / 'estimator.yaml').read_text())
+    p = cfg['estimator']['ros__parameters']
+    d = EstimatorConfig()
+    for name in ('filter', 'joint', 'imu', 'weight', 'mahony_kp', 'mahony_ki', 'accel_gate',
+                 'innovation_scale', 'recovery_time', 'inclination_kp', 'inclination_ki',
+                 'inclination_tau', 'gap_periods'):
+        assert p[name] == pytest.approx(getattr(d, name), rel=1e-4) if isinstance(p[name], float) \
+            else p[name] == getattr(d, name), name
+    for name in ('duration', 'gyro_std_max', 'accel_std_max', 'gyro_bias_max', 'accel_bias_max'):
+        assert p[f'calibration_{name}'] == pytest.approx(getattr(d.calibration, name)), name

@@ -37,8 +37,8 @@ from .filters import FILTERS, ComplementaryFilter, InclinationFilter, MahonyFilt
 
 IMUS = ('lower', 'upper')
 # Tuning values that may change while running.
-TUNABLE = ('weight', 'mahony_kp', 'mahony_ki', 'accel_gate', 'inclination_kp', 'inclination_ki',
-           'inclination_tau', 'gap_periods')
+TUNABLE = ('weight', 'mahony_kp', 'mahony_ki', 'accel_gate', 'innovation_scale', 'recovery_time',
+           'inclination_kp', 'inclination_ki', 'inclination_tau', 'gap_periods')
 _PERIOD_HISTORY = 25
 
 
@@ -62,6 +62,10 @@ class EstimatorConfig:
         Gains of the ``mahony`` filter, 1/s and 1/s^2.
     accel_gate : float
         Largest ``| |s| - g |`` at which the accelerometer is used, m/s^2 (mahony).
+    innovation_scale : float
+        Innovation angle at which the mahony gain is halved, rad.
+    recovery_time : float
+        Persistent disagreement after which mahony uses its full gain, s.
     inclination_kp, inclination_ki : float
         Gains of the ``inclination`` filter, 1/s and 1/s^2.
     inclination_tau : float
@@ -79,6 +83,8 @@ class EstimatorConfig:
     mahony_kp: float = 1.0
     mahony_ki: float = 0.02
     accel_gate: float = 1.0
+    innovation_scale: float = math.radians(3.0)
+    recovery_time: float = 1.0
     inclination_kp: float = 0.7
     inclination_ki: float = 0.002
     inclination_tau: float = 3.0
@@ -99,8 +105,11 @@ class EstimatorConfig:
         for name in ('mahony_kp', 'mahony_ki', 'accel_gate', 'inclination_kp', 'inclination_ki'):
             if not getattr(self, name) >= 0.0:
                 out.append(f'{name}={getattr(self, name)}: must be >= 0')
-        if not self.inclination_tau > 0.0:
-            out.append(f'inclination_tau={self.inclination_tau}: must be > 0')
+        for name in ('inclination_tau', 'innovation_scale'):
+            if not getattr(self, name) > 0.0:
+                out.append(f'{name}={getattr(self, name)}: must be > 0')
+        if not self.recovery_time >= 0.0:
+            out.append(f'recovery_time={self.recovery_time}: must be >= 0')
         if not self.gap_periods > 1.0:
             out.append(f'gap_periods={self.gap_periods}: must be > 1')
         c = self.calibration
@@ -203,7 +212,8 @@ class AttitudeEstimator:
             return InclinationFilter(c.inclination_kp, c.inclination_ki, c.inclination_tau,
                                      bias_limit=c.calibration.gyro_bias_max)
         return MahonyFilter(c.joint, c.mahony_kp, c.mahony_ki, self.gravity, c.accel_gate, self.height,
-                            bias_limit=c.calibration.gyro_bias_max)
+                            bias_limit=c.calibration.gyro_bias_max,
+                            innovation_scale=c.innovation_scale, recovery_time=c.recovery_time)
 
     def retune(self, **values: float) -> None:
         """Change tuning values at run time (any of :data:`TUNABLE`); invalid values raise ValueError."""
@@ -220,6 +230,7 @@ class AttitudeEstimator:
             f.weight = c.weight
         elif isinstance(f, MahonyFilter):
             f.kp, f.ki, f.accel_gate = c.mahony_kp, c.mahony_ki, c.accel_gate
+            f.innovation_scale, f.recovery_time = c.innovation_scale, c.recovery_time
         else:
             f.kp, f.ki, f.tau = c.inclination_kp, c.inclination_ki, c.inclination_tau
 

@@ -42,6 +42,9 @@ PARAMETERS = {
     'mahony_ki': ('mahony bias-tracking gain, 1/s^2', (0.0, 100.0), False),
     'accel_gate': ('mahony: accelerometer rejected when | |s| - g | exceeds this, m/s^2',
                    (0.0, 100.0), False),
+    'innovation_scale': ('mahony: innovation angle at which the gain is halved, rad', (1e-6, 3.2), False),
+    'recovery_time': ('mahony: persistent disagreement after which the full gain returns, s',
+                      (0.0, 600.0), False),
     'inclination_kp': ('inclination correction gain, 1/s', (0.0, 100.0), False),
     'inclination_ki': ('inclination bias-tracking gain, 1/s^2', (0.0, 100.0), False),
     'inclination_tau': ('inclination accelerometer low-pass time constant, s', (1e-3, 1000.0), False),
@@ -65,6 +68,7 @@ class EstimatorNode(Node):
         config = EstimatorConfig(
             filter=p['filter'], joint=p['joint'], imu=p['imu'], weight=p['weight'],
             mahony_kp=p['mahony_kp'], mahony_ki=p['mahony_ki'], accel_gate=p['accel_gate'],
+            innovation_scale=p['innovation_scale'], recovery_time=p['recovery_time'],
             inclination_kp=p['inclination_kp'], inclination_ki=p['inclination_ki'],
             inclination_tau=p['inclination_tau'], gap_periods=p['gap_periods'],
             calibration=CalibrationLimits(

@@ -121,8 +121,19 @@ class MahonyFilter(_JointProjection):
     * the accelerometer is rejected while the (compensated) specific force's
       magnitude is farther than ``accel_gate`` from g (vibration, impacts,
       unmodelled translation);
+    * robust weighting of the innovation (the angle ``a`` between the measured and
+      the predicted up direction): the gain is ``kp / (1 + (a / innovation_scale)^2)``
+      (a Cauchy M-estimator weight), so an accelerometer sample that disagrees
+      with the gyro prediction by much more than ``innovation_scale`` (an
+      uncompensated transient: impact, valve step, the finite-difference lag of
+      ``w_dot``) barely moves the estimate, while small errors get the full
+      gain; a disagreement that persists (its running mean over about
+      ``recovery_time``, a first-order low-pass of the error vector, exceeds
+      ``innovation_scale``) is not a transient, and the full gain is restored
+      until it is resolved (a wrong start, a real offset);
     * the residual gyro bias is tracked by an integral term
-      ``b_dot = -k_I e`` with ``e = v_measured x v_estimated`` (the up direction in S);
+      ``b_dot = -k_I w e`` with ``e = v_measured x v_estimated`` (the up
+      direction in S) and ``w`` the robust weight;
     * propagation by the exponential ``T exp(w_mean dt)`` of the mean of the
       previous and current rate (trapezoidal, second order; eq. 5.9 is the
       first-order step with the current rate).
@@ -141,20 +152,29 @@ class MahonyFilter(_JointProjection):
     accel_gate : float
         Largest ``| |s| - g |`` at which the accelerometer is used, m/s^2.
     height : float
-        Height of the IMU above the joint centre on the table axis, m (0 for free motion).
+        Height of the IMU above the joint centre on the table axis, m.
     bias_limit : float
         Bound on each tracked bias component (anti-windup), rad/s.
+    innovation_scale : float
+        Innovation angle at which the gain is halved, rad.
+    recovery_time : float
+        Time constant of the running mean of the innovation that detects a
+        persistent disagreement, s.
     """
 
     name = 'mahony'
 
     def __init__(self, joint: str, kp: float = 1.0, ki: float = 0.02, gravity: float = 9.81,
-                 accel_gate: float = 1.0, height: float = 0.0, bias_limit: float = 0.1):
+                 accel_gate: float = 1.0, height: float = 0.0, bias_limit: float = 0.1,
+                 innovation_scale: float = math.radians(3.0), recovery_time: float = 1.0):
         super().__init__(joint)
         self.kp = kp
         self.ki = ki
         self.gravity = gravity
         self.accel_gate = accel_gate
+        self.innovation_scale = innovation_scale
+        self.recovery_time = recovery_time
+        self._mean_error = np.zeros(3)
         self.lever_arm = np.array([0.0, 0.0, height])
         self.bias_limit = bias_limit
         self.rotation = np.eye(3)
@@ -168,10 +188,20 @@ class MahonyFilter(_JointProjection):
         self.rotation = self.project(orthonormalize(rotation))
         self.bias = np.zeros(3)
         self._previous_rate = None
+        self._mean_error = np.zeros(3)
 
     def initialise(self, specific_force: np.ndarray) -> None:
         """Restart from the accelerometer attitude of one sample."""
         self.reset(joint_attitude(self.joint_name, specific_force))
+
+    def robust_weight(self, error: np.ndarray, dt: float) -> float:
+        """Weight in (0, 1] of an innovation ``error = v_measured x v_estimated`` (see the class)."""
+        gain = min(dt / self.recovery_time, 1.0) if self.recovery_time > 0.0 else 1.0
+        self._mean_error += gain * (error - self._mean_error)
+        if math.asin(min(1.0, float(np.linalg.norm(self._mean_error)))) > self.innovation_scale:
+            return 1.0                                    # persistent: not a transient
+        angle = math.asin(min(1.0, float(np.linalg.norm(error))))
+        return 1.0 / (1.0 + (angle / self.innovation_scale) ** 2)
 
     def update(self, dt: float, omega: np.ndarray, specific_force: np.ndarray | None) -> np.ndarray:
         """One filter step; returns ``F_T_S`` (arguments as :meth:`ComplementaryFilter.update`)."""
@@ -189,8 +219,9 @@ class MahonyFilter(_JointProjection):
             if abs(norm - self.gravity) <= self.accel_gate and norm > 0.0:
                 measured_up = gravity_force / norm
                 error = np.cross(measured_up, predicted[2, :])     # predicted up: T^T e_z
-                predicted = predicted @ rotation_vector_matrix(self.kp * error * dt)
-                self.bias = np.clip(self.bias - self.ki * error * dt,
+                weight = self.robust_weight(error, dt)
+                predicted = predicted @ rotation_vector_matrix(weight * self.kp * error * dt)
+                self.bias = np.clip(self.bias - weight * self.ki * error * dt,
                                     -self.bias_limit, self.bias_limit)
                 self.accel_used = True
         self.rotation = self.project(orthonormalize(predicted))
