@@ -218,3 +218,13 @@ def test_homokinetic_ground_truth_is_complete_and_consistent(node_factory, execu
     # the load's weight shows in the load cells (holding the tilted table against gravity)
     forces = np.array([list(m.force) for m in rig.sensors['actuators/state']])
     assert np.all(np.isfinite(forces)) and np.max(np.abs(forces)) > 1.0
+
+
+def test_duration_ends_the_run_after_its_last_set(node_factory, executor):
+    rig = Rig(node_factory, executor, duration=0.1, period=0.01)
+    rig.answer_until = 100
+    assert rig.spin_until(lambda: rig.plant.finished, timeout=10.0)
+    rig.spin_until(lambda: False, timeout=0.5)
+    # sets 0..10 at the requested 10 ms period, then nothing more
+    assert [stamp_s(m) for m in rig.truth] == pytest.approx([0.01 * k for k in range(11)], abs=1e-12)
+    assert rig.plant.step == 10 and rig.plant.stats['missed'] == 0
