@@ -236,16 +236,21 @@ class PlantModel:
             raise ValueError(f'duration must be finite and positive, got {duration!r}')
         n = max(1, math.ceil(duration / self.max_step - 1e-9))
         h = duration / n
-        # The spool may jump at the interval's start (a new command) and the
-        # actuator speed then relaxes over a few ms.  The multistep formula is
-        # restarted there with a graded start, h/4 (backward Euler), h/4, h/2
-        # (BDF2, step ratios 1 and 2), then h, so that no step straddles the
-        # jump and the restart's first-order error stays small.
-        sizes = np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1))
+        # A spool that jumps at the interval's start (a new command) makes the
+        # actuator speed relax over a few ms.  The multistep formula is then
+        # restarted with a graded start, h/4 (backward Euler), h/4, h/2 (BDF2,
+        # step ratios 1 and 2), then h, so that no step straddles the jump and
+        # the restart's first-order error stays small.  A continuous spool
+        # keeps the BDF2 history.
+        start = self._spool_angles(spool, np.zeros(1))[:, 0]
+        if self._prev is None or np.any(np.abs(start - self._spool) > 1e-12):
+            self._prev = None
+            sizes = np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1))
+        else:
+            sizes = np.full(n, h)
         times = np.cumsum(sizes)
         times[-1] = duration
         angles = self._spool_angles(spool, times)
-        self._prev = None
         for k in range(sizes.size):
             self._step(float(sizes[k]), angles[0, k], angles[1, k])
         self._t += duration
