@@ -58,7 +58,7 @@ def test_topic_selection_follows_rosbag2_rules():
     assert fully_qualified('attitude', '/') == '/attitude'
     with pytest.raises(ValueError):
         TopicSelection()
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError, match='bad topic regex'):
         TopicSelection(regex='(')
 
 

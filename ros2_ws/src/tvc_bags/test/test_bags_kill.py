@@ -36,10 +36,18 @@ ROS2RUN = Path(__file__).resolve().parents[4] / 'tools' / 'ros2run'
 N = 300
 
 
+MODULES = {'record': 'tvc_bags.recorder_node', 'play': 'tvc_bags.player_node'}
+
+
+def _command(exe: str, *args: str) -> list[str]:
+    """``ros2 run tvc_bags EXE ARGS`` (tools/ros2run), or the module when run elsewhere."""
+    if ROS2RUN.exists():
+        return [str(ROS2RUN), 'tvc_bags', exe, *args]
+    return [sys.executable, '-m', MODULES[exe], *args]
+
+
 def _start_recorder(out: Path, domain: int) -> subprocess.Popen:
-    cmd = ([str(ROS2RUN)] if ROS2RUN.exists() else [sys.executable, '-m']) + \
-        (['tvc_bags', 'record'] if ROS2RUN.exists() else ['tvc_bags.recorder_node'])
-    cmd += ['--regex', '^/kill/', '-o', str(out), '--chunk-size', '2048',
+    cmd = _command('record', '--regex', '^/kill/', '-o', str(out), '--chunk-size', '2048',
             '--polling-interval', '0.05']
     return subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
@@ -132,3 +140,16 @@ def test_sigkill_leaves_readable_chunks(node_factory, executor, ros_domain, tmp_
         decoded = [o.data for *_, o in make_reader(f, decoder_factories=[DecoderFactory()])
                    .iter_decoded_messages()]
     assert decoded == got
+
+
+def test_commands_reject_bad_options(ros_domain, tmp_path):
+    def run(*args):
+        return subprocess.run(_command(*args), env=ros_env(ros_domain), capture_output=True,
+                              text=True, timeout=30)
+    r = run('record', '-e', '(', '-o', str(tmp_path / 'never'))
+    assert r.returncode == 2 and 'bad topic regex' in r.stderr
+    assert not (tmp_path / 'never').exists()
+    r = run('play', str(tmp_path / 'missing'))
+    assert r.returncode == 2 and 'no bag at' in r.stderr
+    r = run('play', '/work/shared/data/rosbag2/talker', '-r', '-1')
+    assert r.returncode == 2 and 'rate' in r.stderr

@@ -22,6 +22,7 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -273,7 +274,7 @@ def main(args: list[str] | None = None) -> int:
     except SystemExit:
         rclpy.try_shutdown()
         raise
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, ParameterException) as exc:
         print(f'play: error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2

@@ -20,6 +20,7 @@ import threading
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -240,7 +241,7 @@ def main(args: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, request_stop)
     try:
         node = BagRecorder(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
-    except (ValueError, FileExistsError, OSError) as exc:
+    except (ValueError, OSError, ParameterException) as exc:
         print(f'record: error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2

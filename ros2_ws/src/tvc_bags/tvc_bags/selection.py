@@ -53,7 +53,10 @@ class TopicSelection:
     def __post_init__(self):
         for pattern in (self.regex, self.exclude_regex):
             if pattern:
-                re.compile(pattern)  # raises re.error with the position of the mistake
+                try:
+                    re.compile(pattern)
+                except re.error as exc:
+                    raise ValueError(f'bad topic regex {pattern!r}: {exc}') from None
         if not (self.all_topics or self.topics or self.regex):
             raise ValueError('nothing to record: give topics, a regex, or all_topics')
 
