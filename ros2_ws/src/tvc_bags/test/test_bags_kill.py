@@ -48,7 +48,7 @@ def _command(exe: str, *args: str) -> list[str]:
 
 def _start_recorder(out: Path, domain: int) -> subprocess.Popen:
     cmd = _command('record', '--regex', '^/kill/', '-o', str(out), '--chunk-size', '2048',
-            '--polling-interval', '0.05']
+                   '--polling-interval', '0.05')
     return subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
 
