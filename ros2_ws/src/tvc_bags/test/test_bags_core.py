@@ -89,3 +89,13 @@ def test_command_lines():
                    '--compression', 'lz4', '--max-bag-duration', '5.0', '--use-sim-time',
                    '--ros-args', '-r', '__ns:=tvc']
     assert parse_record_args(cmd[3:cmd.index('--ros-args')])['topics'] == ['attitude']
+
+
+def test_info_command_prints_the_bag(capsys):
+    from tvc_bags.info import main
+    assert main(['/work/shared/data/rosbag2/wbag']) == 0
+    out = capsys.readouterr().out
+    assert 'Messages:       6074' in out
+    assert 'wbag_0.mcap, wbag_1.mcap, wbag_2.mcap, wbag_3.mcap, wbag_4.mcap' in out
+    assert '  AAA' in out and '804' in out
+    assert main(['/nonexistent']) == 2

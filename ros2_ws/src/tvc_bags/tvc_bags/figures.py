@@ -40,6 +40,11 @@ def _setpoint_gimbal(s: Series) -> tuple[np.ndarray, np.ndarray]:
     return ab[:, 0], ab[:, 1]
 
 
+def _show(key: str, angle: np.ndarray) -> np.ndarray:
+    """Degrees for plotting; phi unwrapped (a circle is a ramp, not a saw-tooth)."""
+    return np.degrees(np.unwrap(angle) if key == 'phi' else angle)
+
+
 def _angle_pair(s: Series, out: Path, made: list, name: str, keys: tuple[str, str],
                 labels: tuple[str, str], title: str) -> None:
     if not any(s.has(t) for t in ('attitude', 'sim/ground_truth', 'attitude/setpoint')):
@@ -51,11 +56,13 @@ def _angle_pair(s: Series, out: Path, made: list, name: str, keys: tuple[str, st
                 y = s.data['attitude/setpoint'][key]
             else:
                 y = _setpoint_gimbal(s)[0 if key == 'alpha' else 1]
-            ax.step(s.t['attitude/setpoint'], y * DEG, where='post', label='Des', color='k', lw=1)
+            ax.step(s.t['attitude/setpoint'], _show(key, y), where='post', label='Des',
+                    color='k', lw=1)
         if s.has('sim/ground_truth'):
-            ax.plot(s.t['sim/ground_truth'], s.data['sim/ground_truth'][key] * DEG, label='Sim')
+            ax.plot(s.t['sim/ground_truth'], _show(key, s.data['sim/ground_truth'][key]),
+                    label='Sim')
         if s.has('attitude'):
-            ax.plot(s.t['attitude'], s.data['attitude'][key] * DEG, '--', label='Act')
+            ax.plot(s.t['attitude'], _show(key, s.data['attitude'][key]), '--', label='Act')
         ax.set_ylabel(f'{label} [deg]')
         ax.grid(True)
         ax.legend(loc='best')
