@@ -64,9 +64,9 @@ class Rig:
                    and self.node._setpoint.header.stamp == msg.header.stamp
                    or self.node.counts['rejected_setpoint'] > before, timeout=3.0)
 
-    def send_attitude(self, t, theta, phi):
+    def send_attitude(self, t, theta, phi, status=0):
         alpha, beta = gimbal_angles_from_axis(table_axis(theta, phi))
-        msg = Attitude(theta=theta, phi=phi, alpha=alpha, beta=beta)
+        msg = Attitude(theta=theta, phi=phi, alpha=alpha, beta=beta, status=status)
         _time(msg.header.stamp, t)
         n = len(self.demands)
         self.attitude.publish(msg)
@@ -213,6 +213,20 @@ def test_no_setpoint_yet_is_not_ready(node_factory, executor):
     np.testing.assert_allclose(d.length_actual, PlatformKinematics(PLATFORM, 'gimbaled').lengths_for(0.0, 0.0))
     np.testing.assert_allclose(d.length_desired, d.length_actual)
     assert list(d.length_error) == [0.0, 0.0] and list(d.spool_angle) == [0.0, 0.0]
+
+
+@pytest.mark.parametrize('flag', [Attitude.STATUS_INITIALISING, Attitude.STATUS_DEGRADED])
+def test_attitude_not_ready_gives_a_null_demand(node_factory, executor, flag):
+    # An estimator still calibrating must not be acted on (sec. 5.4.1: 2 s at rest).
+    rig = Rig(node_factory, executor, controller='p')
+    rig.tick(1.0)
+    rig.send_setpoint(1.0, 10.0 * DEG, 0.0)
+    d = rig.send_attitude(1.0, 0.0, 0.0, status=flag | Attitude.STATUS_GYRO_ONLY)
+    assert d.status == ValveDemand.STATUS_NOT_READY and list(d.output) == [0.0, 0.0]
+    assert 'not ready' in d.reason
+    # once calibrated the same input is acted on
+    d = rig.send_attitude(1.0, 0.0, 0.0, status=Attitude.STATUS_CALIBRATED)
+    assert d.status == ValveDemand.STATUS_OK and np.any(np.abs(d.output) > 0)
 
 
 def test_invalid_gains_at_start_up_and_on_change(node_factory):

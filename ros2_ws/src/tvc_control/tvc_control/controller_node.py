@@ -38,6 +38,8 @@ _GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
 _STAMP_TOLERANCE = 1.0e-6   # s: an input exactly stale_periods periods old is still fresh (float rounding)
 _REBUILD = {'controller', 'output_limit', 'load'} | {f'{k}.{g}' for k, gs in _GAIN_PARAMS.items() for g in gs}
 
+_NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
+
 
 def _seconds(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
@@ -148,6 +150,12 @@ class ControllerNode(Node):
             why = f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}'
             self.get_logger().warning(why, throttle_duration_sec=1.0)
             self._null(msg.header.stamp, ValveDemand.STATUS_INVALID_INPUT, why)
+            return
+        if msg.status & _NOT_USABLE:
+            # Before its at-rest calibration the estimate drifts with the gyro bias;
+            # acting on it would move the table and spoil the calibration (sec. 5.4.1).
+            self._null(msg.header.stamp, ValveDemand.STATUS_NOT_READY,
+                       f'attitude source not ready (status flags 0x{msg.status:x})')
             return
         now = self._now()
         limit = self._stale_periods * self._period
