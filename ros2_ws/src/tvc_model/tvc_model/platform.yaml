@@ -83,10 +83,11 @@ hydraulics:                          # ch. 4
   transition_pressure: 1.0e+3         # Pa
   # chosen: cylinder end stops (piston on the cap or the rod-side head) as a
   # stiff, damped, one-sided contact along the actuator: 2.5 kN (twice the
-  # largest hydraulic force, 15 bar on A_e) indents 0.25 mm; the damping is
-  # about critical for the no-load platform (~10 kg reflected to the rod).
-  end_stop_stiffness: 1.0e+7          # N/m
-  end_stop_damping: 2.0e+4            # N s/m; contact force max(0, k x + c v), never pulls
+  # largest hydraulic force, 15 bar on A_e) indents 25 um, and load 2 hitting
+  # the stop at full speed (about 4 J) about 0.4 mm; the damping is about
+  # critical for the no-load platform (~10 kg reflected to the rod).
+  end_stop_stiffness: 1.0e+8          # N/m
+  end_stop_damping: 6.0e+4            # N s/m; contact force max(0, k x + c v), never pulls
 
 friction:                            # Stribeck curve (sec. 4.1, fig. 4.4); chosen, reasoning in tvc_model/hydraulics.py
   coulomb: 40.0                      # N, kinetic
