@@ -35,11 +35,11 @@ def progress(stop: threading.Event, domain: int) -> None:
     ctx = Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node('demo_progress', context=ctx)
-    bar = tqdm(total=DURATION, unit='sim s', bar_format='{l_bar}{bar}| {n:.2f}/{total:.1f} sim s [{elapsed}]')
+    bar = tqdm(total=DURATION, unit='sim s', mininterval=0.5,
+               bar_format='{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}]')
 
     def on_clock(msg):
-        bar.n = min(DURATION, msg.clock.sec + msg.clock.nanosec * 1e-9)
-        bar.refresh()
+        bar.update(min(DURATION, msg.clock.sec + msg.clock.nanosec * 1e-9) - bar.n)
 
     node.create_subscription(Clock, '/clock', on_clock, 10)
     executor = SingleThreadedExecutor(context=ctx)

@@ -151,12 +151,6 @@ class ControllerNode(Node):
             self.get_logger().warning(why, throttle_duration_sec=1.0)
             self._null(msg.header.stamp, ValveDemand.STATUS_INVALID_INPUT, why)
             return
-        if msg.status & _NOT_USABLE:
-            # Before its at-rest calibration the estimate drifts with the gyro bias;
-            # acting on it would move the table and spoil the calibration (sec. 5.4.1).
-            self._null(msg.header.stamp, ValveDemand.STATUS_NOT_READY,
-                       f'attitude source not ready (status flags 0x{msg.status:x})')
-            return
         now = self._now()
         limit = self._stale_periods * self._period
         q = self._targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
@@ -177,6 +171,11 @@ class ControllerNode(Node):
         elif now is not None and now - _seconds(sp.header.stamp) > limit + _STAMP_TOLERANCE:
             status, why = ValveDemand.STATUS_STALE_SETPOINT, \
                 f'setpoint is {now - _seconds(sp.header.stamp):.3f} s old (limit {limit:.3f} s)'
+        elif msg.status & _NOT_USABLE:
+            # Before its at-rest calibration the estimate drifts with the gyro bias;
+            # acting on it would move the table and spoil the calibration (sec. 5.4.1).
+            status, why = ValveDemand.STATUS_NOT_READY, \
+                f'attitude source not ready (status flags 0x{msg.status:x})'
         if status != ValveDemand.STATUS_OK:
             self._null(msg.header.stamp, status, why, desired, actual)
             return
