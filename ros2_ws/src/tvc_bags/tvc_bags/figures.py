@@ -40,9 +40,19 @@ def _setpoint_gimbal(s: Series) -> tuple[np.ndarray, np.ndarray]:
     return ab[:, 0], ab[:, 1]
 
 
-def _show(key: str, angle: np.ndarray) -> np.ndarray:
-    """Degrees for plotting; phi unwrapped (a circle is a ramp, not a saw-tooth)."""
-    return np.degrees(np.unwrap(angle) if key == 'phi' else angle)
+PHI_UNDEFINED_TILT = math.radians(0.1)  # below this tilt the azimuth phi is meaningless
+
+
+def _show(key: str, values: dict) -> np.ndarray:
+    """Degrees of ``values[key]`` for plotting.
+
+    phi is unwrapped (a circle is a ramp, not a saw-tooth) and blanked where the
+    tilt is below PHI_UNDEFINED_TILT: at the vertical phi is undefined (fig. 6.1).
+    """
+    if key != 'phi':
+        return np.degrees(values[key])
+    phi = np.degrees(np.unwrap(values['phi']))
+    return np.where(np.asarray(values['theta']) < PHI_UNDEFINED_TILT, np.nan, phi)
 
 
 def _angle_pair(s: Series, out: Path, made: list, name: str, keys: tuple[str, str],
@@ -52,17 +62,14 @@ def _angle_pair(s: Series, out: Path, made: list, name: str, keys: tuple[str, st
     fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     for ax, key, label in zip(axs, keys, labels):
         if s.has('attitude/setpoint'):
-            if key in ('theta', 'phi'):
-                y = s.data['attitude/setpoint'][key]
-            else:
-                y = _setpoint_gimbal(s)[0 if key == 'alpha' else 1]
-            ax.step(s.t['attitude/setpoint'], _show(key, y), where='post', label='Des',
+            sp = dict(s.data['attitude/setpoint'])
+            sp['alpha'], sp['beta'] = _setpoint_gimbal(s)
+            ax.step(s.t['attitude/setpoint'], _show(key, sp), where='post', label='Des',
                     color='k', lw=1)
         if s.has('sim/ground_truth'):
-            ax.plot(s.t['sim/ground_truth'], _show(key, s.data['sim/ground_truth'][key]),
-                    label='Sim')
+            ax.plot(s.t['sim/ground_truth'], _show(key, s.data['sim/ground_truth']), label='Sim')
         if s.has('attitude'):
-            ax.plot(s.t['attitude'], _show(key, s.data['attitude'][key]), '--', label='Act')
+            ax.plot(s.t['attitude'], _show(key, s.data['attitude']), '--', label='Act')
         ax.set_ylabel(f'{label} [deg]')
         ax.grid(True)
         ax.legend(loc='best')
