@@ -25,7 +25,6 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from . import metadata as md
-from .compression import ensure_zstd
 from .qos import parse_profiles
 
 _log = logging.getLogger(__name__)
@@ -88,7 +87,6 @@ def _tolerant_records(path: Path) -> Iterator:
 
 def scan_file(path: str | Path) -> McapFileContent:
     """Schemas, channels and metadata of one file; from its summary when finalized."""
-    ensure_zstd()
     path = Path(path)
     with path.open('rb') as f:
         reader = make_reader(f)
@@ -168,7 +166,6 @@ class BagReader:
     """
 
     def __init__(self, path: str | Path):
-        ensure_zstd()
         self.path = Path(path)
         self.metadata: md.BagMetadata | None = None
         if self.path.is_dir():

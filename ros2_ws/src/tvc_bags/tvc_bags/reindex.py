@@ -15,7 +15,7 @@ from pathlib import Path
 from mcap.writer import IndexType, Writer
 
 from . import metadata as md
-from .compression import compression_type, ensure_zstd
+from .compression import compression_type
 from .info import bag_metadata
 from .reader import BagReader, scan_file
 from .writer import LIBRARY
@@ -23,7 +23,6 @@ from .writer import LIBRARY
 
 def rewrite_finalized(path: Path, compression: str = 'zstd') -> int:
     """Rewrite an unfinalized MCAP file in place (original kept as ``.orig``); messages kept."""
-    ensure_zstd()
     orig = path.with_name(path.name + '.orig')
     path.rename(orig)
     messages = list(BagReader(orig).messages())

@@ -31,7 +31,7 @@ import mcap
 from mcap.writer import IndexType, Writer
 
 from . import metadata as md
-from .compression import compression_type, ensure_zstd
+from .compression import compression_type
 from .msgdefs import DefinitionNotFoundError, MessageDefinition, message_definition, type_hash
 from .qos import dump_profiles
 
@@ -111,8 +111,6 @@ class BagWriter:
         if max_bag_duration < 0 or max_bag_size < 0 or chunk_size <= 0:
             raise ValueError('sizes and durations must be positive (0 disables splitting)')
         self._compression = compression_type(compression)
-        if compression == 'zstd':
-            ensure_zstd()
         self._chunk_size = min(chunk_size, max_bag_size // 2) if max_bag_size else chunk_size
         self._chunk_size = max(self._chunk_size, 256)
         self._max_size = int(max_bag_size)
