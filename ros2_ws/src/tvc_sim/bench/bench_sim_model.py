@@ -24,6 +24,8 @@ def main() -> None:
     for joint in ('gimbaled', 'homokinetic'):
         for fluid in ('incompressible', 'compressible'):
             model = PlantModel(platform, joint, 'load1', fluid)
+            model.advance(period, lambda t: np.zeros((2, np.size(t))))    # warm-up (loads the core)
+            model.reset()
             t_start = time.perf_counter()
             for k in range(int(round(DURATION / period))):
                 t0 = k * period

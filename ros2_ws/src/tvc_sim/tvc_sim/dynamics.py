@@ -43,6 +43,13 @@ from tvc_model.kinematics import ActuatorKinematics, PlatformKinematics
 from tvc_model.params import Platform
 
 
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of two (n, 3) arrays (np.cross without its overhead)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
 @dataclass(frozen=True)
 class DynamicsTerms:
     """Everything the equations of motion need at one state.
@@ -143,7 +150,11 @@ class RigidBodyDynamics:
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Gravity potential ``-(mP lP + mL lL) g . z''``, zero at O, J."""
-        return -self.mass_moment * float(self.gravity @ self.joint.rotation(q)[:, 2])
+        return self.potential_energy_of(self.joint.rotation(q))
+
+    def potential_energy_of(self, rotation: np.ndarray) -> float:
+        """Gravity potential at the attitude ``F_T_S``, J."""
+        return -self.mass_moment * float(self.gravity @ rotation[:, 2])
 
     def base_moments(self, terms: DynamicsTerms, omega_dot: np.ndarray,
                      forces: np.ndarray) -> tuple[float, float]:
@@ -168,7 +179,7 @@ class RigidBodyDynamics:
         rot = terms.rotation
         w = terms.omega
         dh = self.inertia @ omega_dot + self._gyroscopic(w)
-        m_act = rot.T @ sum(f * np.cross(c3, u) for f, c3, u
-                            in zip(forces, terms.actuators.c3_f, terms.actuators.axis))
+        c3, u = terms.actuators.c3_f, terms.actuators.axis
+        m_act = rot.T @ (forces @ _cross_rows(c3, u))
         m_joint = dh - self.gravity_moment(rot) - m_act
         return float(rot[2] @ m_joint), float(rot[2] @ dh)

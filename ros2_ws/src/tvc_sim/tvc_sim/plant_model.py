@@ -35,10 +35,12 @@ from typing import Callable
 import numpy as np
 
 from tvc_model.hydraulics import ValveHydraulics
+from tvc_model.kinematics import ActuatorKinematics
 from tvc_model.params import Platform
-from tvc_model.rotations import theta_phi_from_matrix
+from tvc_model.rotations import gimbal_angles_from_axis, theta_phi_from_axis
 
-from .dynamics import RigidBodyDynamics
+from . import fast_core
+from .dynamics import DynamicsTerms, RigidBodyDynamics
 
 FLUIDS = ('incompressible', 'compressible')
 
@@ -172,10 +174,13 @@ class PlantModel:
     actuated : bool
         False removes the actuators (no hydraulic, friction or end-stop
         force): the free platform under gravity, for energy checks.
+    compiled : bool or None
+        Run the step loop in the compiled core (:mod:`tvc_sim.fast_core`):
+        None uses it when it can be built, False never, True requires it.
     """
 
     def __init__(self, platform: Platform, joint: str, load: str, fluid: str = 'incompressible',
-                 max_step: float = 2e-3, *, actuated: bool = True):
+                 max_step: float = 2e-3, *, actuated: bool = True, compiled: bool | None = None):
         if fluid not in FLUIDS:
             raise ValueError(f'unknown fluid model {fluid!r}; expected one of {FLUIDS}')
         if not (math.isfinite(max_step) and 1e-6 <= max_step <= 0.02):
@@ -184,11 +189,39 @@ class PlantModel:
         self.dynamics = RigidBodyDynamics(platform, joint, load)
         self.kinematics = self.dynamics.kinematics
         self.fluid = fluid
+        self._gimbaled = joint == 'gimbaled'
         self.max_step = float(max_step)
         self.actuated = actuated
         self._act = _ActuatorForces(platform, self.kinematics, fluid, actuated)
         self.valve = self._act.valve
+        self._lib = None if compiled is False else fast_core.load()
+        if compiled and self._lib is None:
+            raise RuntimeError('the compiled plant step could not be built (no C compiler?)')
+        if self._lib is not None:
+            self._params = self._pack_parameters(joint)
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the step loop runs in the compiled core."""
+        return self._lib is not None
+
+    def _pack_parameters(self, joint: str) -> np.ndarray:
+        """Parameter array of the compiled core (layout in :mod:`tvc_sim.fast_core`)."""
+        dyn, act, valve = self.dynamics, self._act, self.valve
+        g, h, f = self.platform.geometry, self.platform.hydraulics, self.platform.friction
+        values = np.concatenate([
+            [0.0 if joint == 'gimbaled' else 1.0, dyn.c1, dyn.i3, dyn.mass_moment], dyn.gravity,
+            g.r_c31_s, g.r_c32_s, g.r_c21_f, g.r_c22_f, act.l_min, act.l_max,
+            [act.k_stop, act.c_stop, act.beta, act.v0, act.a_e, act.a_c, act.stroke,
+             valve.supply, valve.tank, valve.vapour, valve.k, 0.5 * h.spool_diameter,
+             0.5 * h.port_diameter, 0.5 * h.spool_diameter * h.underlap, h.port_area_factor,
+             h.leakage_area, valve.null_offset, h.transition_pressure ** 2,
+             f.coulomb, f.static - f.coulomb, 1.0 / f.stribeck_velocity, 1.0 / f.smoothing_velocity,
+             f.viscous, 1.0 if self.actuated else 0.0, 1.0 if self.fluid == 'compressible' else 0.0]])
+        if values.size != self._lib.tvc_layout(0):
+            raise RuntimeError('compiled plant step has a different parameter layout')
+        return np.ascontiguousarray(values, dtype=float)
 
     # -- public API ---------------------------------------------------------------------
     def reset(self, q: np.ndarray | None = None, qd: np.ndarray | None = None) -> None:
@@ -242,17 +275,21 @@ class PlantModel:
         # step ratios 1 and 2), then h, so that no step straddles the jump and
         # the restart's first-order error stays small.  A continuous spool
         # keeps the BDF2 history.
-        start = self._spool_angles(spool, np.zeros(1))[:, 0]
-        if self._prev is None or np.any(np.abs(start - self._spool) > 1e-12):
+        uniform = h * np.arange(1, n + 1)
+        uniform[-1] = duration
+        angles = self._spool_angles(spool, np.concatenate([[0.0, 0.25 * h, 0.5 * h], uniform]))
+        if self._prev is None or np.any(np.abs(angles[:, 0] - self._spool) > 1e-12):
             self._prev = None
             sizes = np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1))
+            angles = angles[:, 1:]
         else:
             sizes = np.full(n, h)
-        times = np.cumsum(sizes)
-        times[-1] = duration
-        angles = self._spool_angles(spool, times)
-        for k in range(sizes.size):
-            self._step(float(sizes[k]), angles[0, k], angles[1, k])
+            angles = angles[:, 3:]
+        if self._lib is not None:
+            self._advance_compiled(sizes, angles)
+        else:
+            for k in range(sizes.size):
+                self._step(float(sizes[k]), angles[0, k], angles[1, k])
         self._t += duration
         self._spool = angles[:, -1].copy()
         self.state = self._make_state()
@@ -271,6 +308,23 @@ class PlantModel:
         if not np.all(np.isfinite(out)):
             raise ValueError('spool(t) returned a non-finite angle')
         return out
+
+    def _advance_compiled(self, sizes: np.ndarray, angles: np.ndarray) -> None:
+        """The same steps as :meth:`_step`, in the compiled core."""
+        st = np.zeros(self._lib.tvc_layout(1))
+        st[0:2], st[2:4], st[4:8] = self._q, self._qd, self._p
+        if self._prev is not None:
+            st[8:10], st[10:12], st[12:16], st[16] = self._prev[0], self._prev[1], self._prev[2], self._prev[3]
+            st[17] = 1.0
+        st[18:20] = self._qdd
+        sizes = np.ascontiguousarray(sizes, dtype=float)
+        th1 = np.ascontiguousarray(angles[0], dtype=float)
+        th2 = np.ascontiguousarray(angles[1], dtype=float)
+        self._lib.tvc_advance(self._params.ctypes.data, st.ctypes.data, int(sizes.size),
+                              sizes.ctypes.data, th1.ctypes.data, th2.ctypes.data)
+        self._q, self._qd, self._p = st[0:2].copy(), st[2:4].copy(), st[4:8].copy()
+        self._prev = (st[8:10].copy(), st[10:12].copy(), st[12:16].copy(), float(st[16]))
+        self._qdd = st[18:20].copy()
 
     def _step(self, h: float, th1: float, th2: float) -> None:
         """One BDF2 step of size ``h`` with spool angles ``th1``, ``th2`` at its end."""
@@ -415,16 +469,32 @@ class PlantModel:
             forces[i] = pa[i] * act.a_e - pb[i] * act.a_c - fric[i] + fs
         return vel, forces, fric, pa, pb, stop
 
+    def _terms(self, q: np.ndarray, qd: np.ndarray) -> DynamicsTerms:
+        """:meth:`RigidBodyDynamics.terms`, from the compiled core when there is one."""
+        if self._lib is None:
+            return self.dynamics.terms(q, qd)
+        o = np.empty(45)
+        q = np.ascontiguousarray(q, dtype=float)
+        qd = np.ascontiguousarray(qd, dtype=float)
+        self._lib.tvc_terms(self._params.ctypes.data, q.ctypes.data, qd.ctypes.data, o.ctypes.data)
+        act = ActuatorKinematics(o[10:12], o[39:45].reshape(2, 3), o[33:39].reshape(2, 3),
+                                 o[6:10].reshape(2, 2))
+        return DynamicsTerms(o[0:4].reshape(2, 2), o[4:6], act, o[12:21].reshape(3, 3),
+                             o[21:27].reshape(3, 2), o[30:33], o[27:30])
+
     def _make_state(self) -> PlantState:
         q, qd = self._q.copy(), self._qd.copy()
         dyn = self.dynamics
-        terms = dyn.terms(q, qd)
+        terms = self._terms(q, qd)
         vel, forces, fric, pa, pb, stop = self._outputs(terms, qd, self._spool)
         qdd = np.linalg.solve(terms.mass, terms.bias + terms.actuators.jacobian.T @ forces)
         omega_dot = terms.jw @ qdd + terms.jwd_qd
         m_joint, m_total = dyn.base_moments(terms, omega_dot, forces)
-        theta, phi = theta_phi_from_matrix(terms.rotation)
-        alpha, beta = dyn.joint.gimbal_angles(q)
+        rot = terms.rotation
+        theta, phi = theta_phi_from_axis(rot[:, 2])
+        alpha, beta = ((float(q[0]), float(q[1])) if self._gimbaled
+                       else gimbal_angles_from_axis(rot[:, 2]))
+        w = terms.omega
         return PlantState(
             t=self._t, q=q, qd=qd, qdd=qdd, rotation=terms.rotation, omega=terms.omega,
             omega_dot=omega_dot, theta=theta, phi=phi, alpha=alpha, beta=beta,
@@ -432,5 +502,6 @@ class PlantModel:
             velocities=vel, forces=forces, friction=fric, pressure_a=pa, pressure_b=pb,
             supply_pressure=self.valve.supply, spool=self._spool.copy(), at_end_stop=stop,
             base_moment_z=m_joint, base_moment_z_total=m_total,
-            kinetic_energy=dyn.kinetic_energy(q, qd), potential_energy=dyn.potential_energy(q),
-            table_centre=self.kinematics.table_centre(q))
+            kinetic_energy=0.5 * float(w @ (dyn.inertia @ w)),
+            potential_energy=dyn.potential_energy_of(rot),
+            table_centre=rot[:, 2] * self.platform.geometry.table_centre_height)

@@ -1,0 +1,55 @@
+"""The compiled step (fast_core) reproduces the Python step of PlantModel."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tvc_model.params import load_platform
+from tvc_sim import fast_core
+from tvc_sim.plant_model import PlantModel
+
+pytestmark = pytest.mark.skipif(fast_core.load() is None, reason='no C compiler to build the core')
+
+
+@pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
+@pytest.mark.parametrize('fluid', ['incompressible', 'compressible'])
+@pytest.mark.parametrize('actuated', [True, False])
+def test_compiled_matches_python(joint, fluid, actuated):
+    p = load_platform()
+    models = [PlantModel(p, joint, 'load1', fluid, actuated=actuated, compiled=c) for c in (False, True)]
+    assert not models[0].compiled and models[1].compiled
+    q0 = models[0].kinematics.joint.from_theta_phi(math.radians(9.0), 0.7)
+    for m in models:
+        m.reset(q0, np.array([0.2, -0.1]))
+    hit = False
+    for k in range(60):
+        # steps, a continuous sine, and full-stroke pushes into the end stops
+        if k < 15:
+            spool = lambda t, k=k: np.repeat(np.array([[0.1 * (-1) ** k], [-0.07]]), np.size(t), axis=1)
+        elif k < 30:
+            spool = lambda t, k=k: 0.2 * np.vstack([np.sin(25 * (0.02 * k + np.atleast_1d(t))),
+                                                    np.cos(31 * (0.02 * k + np.atleast_1d(t)))])
+        else:
+            spool = lambda t: np.full((2, np.size(t)), 0.25)
+        a, b = (m.advance(0.02, spool) for m in models)
+        assert b.q == pytest.approx(a.q, rel=1e-9, abs=1e-12)
+        assert b.qd == pytest.approx(a.qd, rel=1e-9, abs=1e-10)
+        assert b.pressure_a == pytest.approx(a.pressure_a, rel=1e-9, abs=1e-4)
+        assert b.pressure_b == pytest.approx(a.pressure_b, rel=1e-9, abs=1e-4)
+        hit = hit or bool(np.any(a.at_end_stop))
+    assert hit == actuated          # the last phase drives the actuators into their stops
+
+
+@pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
+def test_compiled_terms_match_the_dynamics(joint):
+    p = load_platform()
+    model = PlantModel(p, joint, 'load2', compiled=True)
+    rng = np.random.default_rng(8)
+    for q in [np.zeros(2), np.array([1e-4, -2e-4])] + [rng.uniform(-0.4, 0.4, 2) for _ in range(10)]:
+        qd = rng.normal(0, 1.0, 2)
+        a, b = model.dynamics.terms(q, qd), model._terms(q, qd)
+        for name in ('mass', 'bias', 'rotation', 'jw', 'omega', 'jwd_qd'):
+            assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-12, abs=1e-12), name
+        for name in ('length', 'axis', 'c3_f', 'jacobian'):
+            assert getattr(b.actuators, name) == pytest.approx(getattr(a.actuators, name), rel=1e-12, abs=1e-12)

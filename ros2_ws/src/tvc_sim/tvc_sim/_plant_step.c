@@ -1,0 +1,382 @@
+/* Compiled inner loop of tvc_sim.plant_model: the same BDF2 step as
+ * PlantModel._step / PlantModel._solve (and the same physics as
+ * tvc_sim.dynamics, tvc_model.kinematics and tvc_model.hydraulics), written
+ * out in C for speed.  tvc_sim/test/test_sim_fast_core.py holds the two to
+ * 1e-9.  Built and loaded by tvc_sim.fast_core; see there for the layout of
+ * the parameter and state arrays. */
+#include <math.h>
+
+enum {
+    P_JOINT, P_C1, P_I3, P_MM, P_G,                    /* gravity 3 */
+    P_RC31 = P_G + 3, P_RC32 = P_RC31 + 3, P_RC21 = P_RC32 + 3, P_RC22 = P_RC21 + 3,
+    P_LMIN = P_RC22 + 3, P_LMAX = P_LMIN + 2,
+    P_KSTOP = P_LMAX + 2, P_CSTOP, P_BETA, P_V0, P_AE, P_AC, P_STROKE,
+    P_PS, P_PT, P_PVAP, P_K, P_RSPOOL, P_RPORT, P_UARC, P_FACTOR, P_LEAK, P_NULL, P_DPT2,
+    P_FC, P_DFS, P_INVVS, P_INVVD, P_BVISC, P_ACTUATED, P_COMPRESSIBLE, P_COUNT
+};
+enum { S_Q = 0, S_QD = 2, S_P = 4, S_QM = 8, S_QDM = 10, S_PM = 12, S_HM = 16, S_VALID = 17,
+       S_QDD = 18, S_COUNT = 20 };
+
+int tvc_layout(int which) { return which == 0 ? P_COUNT : S_COUNT; }
+
+static void coefficients(double t2, double *a, double *b, double *c, double *d)
+{
+    /* a = sin t / t, b = (1 - cos t)/t^2 (rotation); c = b, d = (t - sin t)/t^3 (Jacobian) */
+    if (t2 < 2.5e-3) {
+        *a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0 - t2 * t2 * t2 / 5040.0;
+        *b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0 - t2 * t2 * t2 / 40320.0;
+        *d = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0 - t2 * t2 * t2 / 362880.0;
+    } else {
+        double t = sqrt(t2);
+        *a = sin(t) / t;
+        *b = (1.0 - cos(t)) / t2;
+        *d = (t - sin(t)) / (t2 * t);
+    }
+    *c = *b;
+}
+
+static void slopes(double t2, double *da, double *db)
+{
+    if (t2 < 2.5e-3) {
+        *da = -1.0 / 24.0 + t2 / 360.0 - t2 * t2 / 13440.0;
+        *db = -1.0 / 120.0 + t2 / 2520.0 - t2 * t2 / 120960.0;
+    } else {
+        double t = sqrt(t2), s = sin(t), c = cos(t);
+        *da = (t * s - 2.0 * (1.0 - c)) / (2.0 * t2 * t2);
+        *db = (t * (1.0 - c) - 3.0 * (t - s)) / (2.0 * t2 * t2 * t);
+    }
+}
+
+static void skew(const double *v, double k[3][3])
+{
+    k[0][0] = 0.0;   k[0][1] = -v[2]; k[0][2] = v[1];
+    k[1][0] = v[2];  k[1][1] = 0.0;   k[1][2] = -v[0];
+    k[2][0] = -v[1]; k[2][1] = v[0];  k[2][2] = 0.0;
+}
+
+static void matmul(double a[3][3], double b[3][3], double out[3][3])
+{
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            out[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+}
+
+typedef struct {
+    double m[2][2], bias[2], jl[2][2], len[2];
+    double r[3][3], jw[3][2], jwdqd[3], w[3], c3[2][3], u[2][3];
+} Terms;
+
+/* tvc_sim.dynamics.RigidBodyDynamics.terms + PlatformKinematics.actuators */
+static void terms(const double *P, const double *q, const double *qd, Terms *T)
+{
+    double r[3][3], jw[3][2], jwdqd[3];
+    if (P[P_JOINT] == 0.0) {
+        double ca = cos(q[0]), sa = sin(q[0]), cb = cos(q[1]), sb = sin(q[1]);
+        r[0][0] = cb;   r[0][1] = sb * sa; r[0][2] = sb * ca;
+        r[1][0] = 0.0;  r[1][1] = ca;      r[1][2] = -sa;
+        r[2][0] = -sb;  r[2][1] = cb * sa; r[2][2] = cb * ca;
+        jw[0][0] = 1.0; jw[0][1] = 0.0;
+        jw[1][0] = 0.0; jw[1][1] = ca;
+        jw[2][0] = 0.0; jw[2][1] = -sa;
+        jwdqd[0] = 0.0;
+        jwdqd[1] = -sa * qd[0] * qd[1];
+        jwdqd[2] = -ca * qd[0] * qd[1];
+    } else {
+        double rv[3] = {q[0], q[1], 0.0}, rvd[3] = {qd[0], qd[1], 0.0};
+        double k[3][3], kd[3][3], k2[3][3], kdk[3][3], kkd[3][3];
+        double t2 = q[0] * q[0] + q[1] * q[1];
+        double sa, sb, a, b, da, db;
+        skew(rv, k);
+        skew(rvd, kd);
+        matmul(k, k, k2);
+        matmul(kd, k, kdk);
+        matmul(k, kd, kkd);
+        coefficients(t2, &sa, &sb, &a, &b);
+        slopes(t2, &da, &db);
+        double t2d = 2.0 * (q[0] * qd[0] + q[1] * qd[1]);
+        double jd[3][3];
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) {
+                double e = (i == j) ? 1.0 : 0.0;
+                r[i][j] = e + sa * k[i][j] + sb * k2[i][j];
+                if (j < 2) jw[i][j] = e - a * k[i][j] + b * k2[i][j];
+                jd[i][j] = -(da * t2d) * k[i][j] - a * kd[i][j] + (db * t2d) * k2[i][j]
+                           + b * (kdk[i][j] + kkd[i][j]);
+            }
+        for (int i = 0; i < 3; ++i) jwdqd[i] = jd[i][0] * qd[0] + jd[i][1] * qd[1];
+    }
+    double c1 = P[P_C1], i3 = P[P_I3];
+    double w[3];
+    for (int i = 0; i < 3; ++i) w[i] = jw[i][0] * qd[0] + jw[i][1] * qd[1];
+    for (int i = 0; i < 3; ++i) {
+        T->w[i] = w[i];
+        T->jwdqd[i] = jwdqd[i];
+        T->jw[i][0] = jw[i][0];
+        T->jw[i][1] = jw[i][1];
+        for (int j = 0; j < 3; ++j) T->r[i][j] = r[i][j];
+    }
+    double gs[3];
+    for (int i = 0; i < 3; ++i) gs[i] = r[0][i] * P[P_G] + r[1][i] * P[P_G + 1] + r[2][i] * P[P_G + 2];
+    double kg = (i3 - c1) * w[2];
+    double mom[3] = {
+        P[P_MM] * -gs[1] - c1 * jwdqd[0] - kg * w[1],
+        P[P_MM] * gs[0] - c1 * jwdqd[1] + kg * w[0],
+        -i3 * jwdqd[2]};
+    double inert[3] = {c1, c1, i3};
+    for (int a2 = 0; a2 < 2; ++a2) {
+        T->bias[a2] = jw[0][a2] * mom[0] + jw[1][a2] * mom[1] + jw[2][a2] * mom[2];
+        for (int b2 = 0; b2 < 2; ++b2)
+            T->m[a2][b2] = inert[0] * jw[0][a2] * jw[0][b2] + inert[1] * jw[1][a2] * jw[1][b2]
+                           + inert[2] * jw[2][a2] * jw[2][b2];
+    }
+    for (int i = 0; i < 2; ++i) {
+        const double *rs = P + (i == 0 ? P_RC31 : P_RC32);
+        const double *rf = P + (i == 0 ? P_RC21 : P_RC22);
+        double c3[3], dd[3], u[3], us[3], cr[3];
+        for (int j = 0; j < 3; ++j) c3[j] = r[j][0] * rs[0] + r[j][1] * rs[1] + r[j][2] * rs[2];
+        for (int j = 0; j < 3; ++j) dd[j] = c3[j] - rf[j];
+        double l = sqrt(dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]);
+        for (int j = 0; j < 3; ++j) u[j] = dd[j] / l;
+        for (int j = 0; j < 3; ++j) us[j] = r[0][j] * u[0] + r[1][j] * u[1] + r[2][j] * u[2];
+        cr[0] = rs[1] * us[2] - rs[2] * us[1];
+        cr[1] = rs[2] * us[0] - rs[0] * us[2];
+        cr[2] = rs[0] * us[1] - rs[1] * us[0];
+        T->len[i] = l;
+        for (int j = 0; j < 3; ++j) { T->c3[i][j] = c3[j]; T->u[i][j] = u[j]; }
+        for (int j = 0; j < 2; ++j) T->jl[i][j] = cr[0] * jw[0][j] + cr[1] * jw[1][j] + cr[2] * jw[2][j];
+    }
+}
+
+static double segment(double h, double r)
+{
+    if (h <= 0.0) return 0.0;
+    if (h >= 2.0 * r) return M_PI * r * r;
+    double c = r - h;
+    return r * r * acos(c / r) - c * sqrt(h * (2.0 * r - h));
+}
+
+static void areas(const double *P, double th, double *ao, double *ac)
+{
+    double arc = P[P_RSPOOL] * (th + P[P_NULL]);
+    *ao = P[P_FACTOR] * segment(P[P_UARC] + arc, P[P_RPORT]) + P[P_LEAK];
+    *ac = P[P_FACTOR] * segment(P[P_UARC] - arc, P[P_RPORT]) + P[P_LEAK];
+}
+
+static void chamber(double a_in, double a_out, double c, double p_hi, double p_lo, double *p, double *dpdc)
+{
+    double bp = p_hi - p_lo, sq = sqrt(bp);
+    if (c > a_in * sq) {
+        double x = (c * c - bp * a_in * a_in) / (c * a_out + a_in * sqrt(c * c + bp * (a_out * a_out - a_in * a_in)));
+        double y = sqrt(bp + x * x);
+        *p = p_lo - x * x;
+        *dpdc = x > 0.0 ? -2.0 * x * y / (a_in * x + a_out * y) : -2.0 * sq / a_in;
+        return;
+    }
+    if (c < -a_out * sq) {
+        double d = -c;
+        double y = (d * d - bp * a_out * a_out) / (d * a_in + a_out * sqrt(d * d + bp * (a_in * a_in - a_out * a_out)));
+        double x = sqrt(bp + y * y);
+        *p = p_hi + y * y;
+        *dpdc = y > 0.0 ? -2.0 * x * y / (a_in * x + a_out * y) : -2.0 * sq / a_out;
+        return;
+    }
+    double s = a_in * a_in + a_out * a_out;
+    double disc = bp * s - c * c;
+    double x = (a_in * sqrt(disc > 0.0 ? disc : 0.0) - c * a_out) / s;
+    if (x < 0.0) x = 0.0;
+    if (x > sq) x = sq;
+    double yy = bp - x * x;
+    double y = sqrt(yy > 0.0 ? yy : 0.0);
+    *p = p_lo + x * x;
+    double den = a_in * x + a_out * y;
+    *dpdc = den > 0.0 ? -2.0 * x * y / den : 0.0;
+}
+
+static void friction(const double *P, double v, double *f, double *df)
+{
+    double x = v * P[P_INVVS], e = exp(-x * x);
+    double mag = P[P_FC] + P[P_DFS] * e, th = tanh(v * P[P_INVVD]);
+    double dmag = -2.0 * x * P[P_INVVS] * P[P_DFS] * e;
+    *f = mag * th + P[P_BVISC] * v;
+    *df = dmag * th + mag * (1.0 - th * th) * P[P_INVVD] + P[P_BVISC];
+}
+
+static void stop(const double *P, int i, double l, double v, double *f, double *dl, double *dv)
+{
+    double over = l - P[P_LMAX + i], under = P[P_LMIN + i] - l;
+    *f = 0.0; *dl = 0.0; *dv = 0.0;
+    if (over > 0.0) {
+        double g = P[P_KSTOP] * over + P[P_CSTOP] * v;
+        if (g > 0.0) { *f = -g; *dl = -P[P_KSTOP]; *dv = -P[P_CSTOP]; }
+    } else if (under > 0.0) {
+        double g = P[P_KSTOP] * under - P[P_CSTOP] * v;
+        if (g > 0.0) { *f = g; *dl = -P[P_KSTOP]; *dv = -P[P_CSTOP]; }
+    }
+}
+
+static void flow(const double *P, double a, double dp, double *q, double *s)
+{
+    double ss = dp * dp + P[P_DPT2];
+    double rr = pow(ss, -0.25);
+    double ka = P[P_K] * a;
+    *q = ka * dp * rr;
+    *s = ka * rr * (0.5 * dp * dp + P[P_DPT2]) / ss;
+}
+
+/* PlantModel._solve */
+static void solve(const double *P, const Terms *T, const double *qdb, const double *pb,
+                  const double *qdp, double bh, const double *th, double *xout, double *pout)
+{
+    double x0 = qdp[0], x1 = qdp[1];
+    const double m00 = T->m[0][0], m01 = T->m[0][1], m10 = T->m[1][0], m11 = T->m[1][1];
+    if (P[P_ACTUATED] == 0.0) {
+        double det = m00 * m11 - m01 * m10, r0 = bh * T->bias[0], r1 = bh * T->bias[1];
+        xout[0] = qdb[0] + (m11 * r0 - m01 * r1) / det;
+        xout[1] = qdb[1] + (m00 * r1 - m10 * r0) / det;
+        for (int i = 0; i < 4; ++i) pout[i] = pb[i];
+        return;
+    }
+    int comp = P[P_COMPRESSIBLE] != 0.0;
+    double ao[2], ac[2], p[4], cb[4] = {0, 0, 0, 0};
+    for (int i = 0; i < 2; ++i) areas(P, th[i], &ao[i], &ac[i]);
+    for (int i = 0; i < 4; ++i) p[i] = pb[i];
+    if (comp)
+        for (int i = 0; i < 2; ++i) {
+            double xl = T->len[i] - P[P_LMIN + i];
+            if (xl < 0.0) xl = 0.0;
+            if (xl > P[P_STROKE]) xl = P[P_STROKE];
+            cb[2 * i] = bh * P[P_BETA] / (P[P_V0] + P[P_AE] * xl);
+            cb[2 * i + 1] = bh * P[P_BETA] / (P[P_V0] + P[P_AC] * (P[P_STROKE] - xl));
+        }
+    const double ae = P[P_AE], acc = P[P_AC];
+    for (int it = 0; it < 12; ++it) {
+        double f[2], d[2], dps[2][6];
+        for (int i = 0; i < 2; ++i) {
+            double ji0 = T->jl[i][0], ji1 = T->jl[i][1];
+            double v = ji0 * x0 + ji1 * x1;
+            double length = T->len[i] + bh * (ji0 * (x0 - qdp[0]) + ji1 * (x1 - qdp[1]));
+            double ff, dff, fs, dsl, dsv;
+            friction(P, v, &ff, &dff);
+            stop(P, i, length, v, &fs, &dsl, &dsv);
+            if (comp) {
+                double pa = p[2 * i], pbb = p[2 * i + 1];
+                double qa1, sa1, qa2, sa2, qb1, sb1, qb2, sb2;
+                flow(P, ao[i], P[P_PS] - pa, &qa1, &sa1);
+                flow(P, ac[i], pa - P[P_PT], &qa2, &sa2);
+                flow(P, ao[i], pbb - P[P_PT], &qb1, &sb1);
+                flow(P, ac[i], P[P_PS] - pbb, &qb2, &sb2);
+                double ca = cb[2 * i], cbb = cb[2 * i + 1];
+                double ra = pa - pb[2 * i] - ca * (qa1 - qa2 - ae * v);
+                double rb = pbb - pb[2 * i + 1] - cbb * (acc * v - (qb1 - qb2));
+                double ja = 1.0 + ca * (sa1 + sa2), jb = 1.0 + cbb * (sb1 + sb2);
+                double ga = ca * ae, gb = -cbb * acc;
+                f[i] = (pa - ra / ja) * ae - (pbb - rb / jb) * acc - ff + fs;
+                d[i] = -ae * ga / ja + acc * gb / jb - dff + dsv + bh * dsl;
+                dps[i][0] = ra; dps[i][1] = ja; dps[i][2] = ga;
+                dps[i][3] = rb; dps[i][4] = jb; dps[i][5] = gb;
+            } else {
+                double kk = P[P_K], pa, pbb, dpa, dpb;
+                chamber(ao[i], ac[i], ae * v / kk, P[P_PS], P[P_PT], &pa, &dpa);
+                dpa *= ae / kk;
+                chamber(ac[i], ao[i], -acc * v / kk, P[P_PS], P[P_PT], &pbb, &dpb);
+                dpb *= -acc / kk;
+                if (pa < P[P_PVAP]) { pa = P[P_PVAP]; dpa = 0.0; }
+                if (pbb < P[P_PVAP]) { pbb = P[P_PVAP]; dpb = 0.0; }
+                f[i] = pa * ae - pbb * acc - ff + fs;
+                d[i] = ae * dpa - acc * dpb - dff + dsv + bh * dsl;
+            }
+        }
+        const double j00 = T->jl[0][0], j01 = T->jl[0][1], j10 = T->jl[1][0], j11 = T->jl[1][1];
+        double r0 = m00 * (x0 - qdb[0]) + m01 * (x1 - qdb[1]) - bh * (T->bias[0] + j00 * f[0] + j10 * f[1]);
+        double r1 = m10 * (x0 - qdb[0]) + m11 * (x1 - qdb[1]) - bh * (T->bias[1] + j01 * f[0] + j11 * f[1]);
+        double k00 = m00 - bh * (j00 * d[0] * j00 + j10 * d[1] * j10);
+        double k01 = m01 - bh * (j00 * d[0] * j01 + j10 * d[1] * j11);
+        double k10 = m10 - bh * (j01 * d[0] * j00 + j11 * d[1] * j10);
+        double k11 = m11 - bh * (j01 * d[0] * j01 + j11 * d[1] * j11);
+        double det = k00 * k11 - k01 * k10;
+        double dx0 = -(k11 * r0 - k01 * r1) / det;
+        double dx1 = -(k00 * r1 - k10 * r0) / det;
+        x0 += dx0;
+        x1 += dx1;
+        if (comp)
+            for (int i = 0; i < 2; ++i) {
+                double dv = T->jl[i][0] * dx0 + T->jl[i][1] * dx1;
+                double na = p[2 * i] - (dps[i][0] + dps[i][2] * dv) / dps[i][1];
+                double nb = p[2 * i + 1] - (dps[i][3] + dps[i][5] * dv) / dps[i][4];
+                p[2 * i] = na > P[P_PVAP] ? na : P[P_PVAP];
+                p[2 * i + 1] = nb > P[P_PVAP] ? nb : P[P_PVAP];
+            }
+        if (fabs(dx0) + fabs(dx1) <= 1e-12 * (1.0 + fabs(x0) + fabs(x1))) break;
+    }
+    xout[0] = x0; xout[1] = x1;
+    for (int i = 0; i < 4; ++i) pout[i] = p[i];
+}
+
+/* tvc_sim.dynamics.RigidBodyDynamics.terms, flattened: m[4] bias[2] jl[4] len[2] r[9] jw[6]
+ * jwdqd[3] w[3] c3[6] u[6] (45 doubles, row-major) */
+void tvc_terms(const double *P, const double *q, const double *qd, double *out)
+{
+    Terms T;
+    terms(P, q, qd, &T);
+    double *o = out;
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) *o++ = T.m[i][j];
+    for (int i = 0; i < 2; ++i) *o++ = T.bias[i];
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) *o++ = T.jl[i][j];
+    for (int i = 0; i < 2; ++i) *o++ = T.len[i];
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) *o++ = T.r[i][j];
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 2; ++j) *o++ = T.jw[i][j];
+    for (int i = 0; i < 3; ++i) *o++ = T.jwdqd[i];
+    for (int i = 0; i < 3; ++i) *o++ = T.w[i];
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T.c3[i][j];
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T.u[i][j];
+}
+
+/* PlantModel._step, n times */
+void tvc_advance(const double *P, double *S, int n, const double *sizes, const double *th1,
+                 const double *th2)
+{
+    for (int k = 0; k < n; ++k) {
+        double h = sizes[k], a1, a2, b;
+        double qb[2], qdb[2], pb[4];
+        if (S[S_VALID] == 0.0) {
+            a1 = 1.0; a2 = 0.0; b = 1.0;
+        } else {
+            double w = h / S[S_HM];
+            a1 = (1.0 + w) * (1.0 + w) / (1.0 + 2.0 * w);
+            a2 = -w * w / (1.0 + 2.0 * w);
+            b = (1.0 + w) / (1.0 + 2.0 * w);
+        }
+        for (int i = 0; i < 2; ++i) {
+            qb[i] = a1 * S[S_Q + i] + a2 * S[S_QM + i];
+            qdb[i] = a1 * S[S_QD + i] + a2 * S[S_QDM + i];
+        }
+        for (int i = 0; i < 4; ++i) pb[i] = a1 * S[S_P + i] + a2 * S[S_PM + i];
+        double bh = b * h, qdp[2], qp[2], xnew[2], pnew[4], th[2] = {th1[k], th2[k]};
+        int passes = 1;
+        if (S[S_VALID] == 0.0) {
+            qdp[0] = S[S_QD]; qdp[1] = S[S_QD + 1];
+            passes = 2;
+        } else {
+            qdp[0] = S[S_QD] + h * S[S_QDD];
+            qdp[1] = S[S_QD + 1] + h * S[S_QDD + 1];
+        }
+        for (int pass = 0; pass < passes; ++pass) {
+            Terms T;
+            qp[0] = qb[0] + bh * qdp[0];
+            qp[1] = qb[1] + bh * qdp[1];
+            terms(P, qp, qdp, &T);
+            solve(P, &T, qdb, pb, qdp, bh, th, xnew, pnew);
+            qdp[0] = xnew[0]; qdp[1] = xnew[1];
+        }
+        for (int i = 0; i < 2; ++i) {
+            S[S_QM + i] = S[S_Q + i];
+            S[S_QDM + i] = S[S_QD + i];
+            S[S_QDD + i] = (xnew[i] - qdb[i]) / bh;
+            S[S_Q + i] = qb[i] + bh * xnew[i];
+            S[S_QD + i] = xnew[i];
+        }
+        for (int i = 0; i < 4; ++i) { S[S_PM + i] = S[S_P + i]; S[S_P + i] = pnew[i]; }
+        S[S_HM] = h;
+        S[S_VALID] = 1.0;
+    }
+}

@@ -1,0 +1,87 @@
+"""Compiled inner loop of the plant model (``_plant_step.c``), built on first use and loaded with ctypes.
+
+The BDF2 step of :class:`tvc_sim.plant_model.PlantModel` costs about 0.2 ms
+per step in Python, so at the required <= 2 ms step the model runs at only
+~10x real time; the same step in C runs at more than 100x.  The C file is a
+line-by-line transcription of ``PlantModel._step``/``_solve`` and of the
+kinematics, dynamics and hydraulics it calls; test_sim_fast_core.py keeps the
+two in agreement to 1e-9.  The library is compiled with the system C compiler
+(``$CC`` or ``cc``, which the workspace set-up already requires) into
+``$XDG_CACHE_HOME/tvc_sim`` (or the temp directory), keyed by the source's
+hash; when no compiler is available :func:`load` returns None and the model
+falls back to the Python step.
+
+Parameter array layout (doubles, ``tvc_layout(0)`` of them): joint (0 gimbal,
+1 homokinetic), c1, I3, mP lP + mL lL, gravity[3], r_C31 (S)[3], r_C32 (S)[3],
+r_C21 (F)[3], r_C22 (F)[3], l_min[2], l_max[2], stop stiffness, stop damping,
+bulk modulus, dead + hose volume, A_e, A_c, stroke, p_S, p_T, p_vap (gauge),
+Cd sqrt(2/rho), spool radius, port radius, underlap arc, port area factor,
+leakage area, null offset, transition pressure^2, F_C, F_S - F_C, 1/v_S,
+1/v_delta, viscous, actuated, compressible.  State array (``tvc_layout(1)``):
+q[2], qd[2], p[4], previous q[2], qd[2], p[4], previous step, history valid,
+qdd[2].  ``tvc_terms`` fills 45 doubles: M[2x2], bias[2], J_l[2x2], lengths[2],
+F_T_S[3x3], J_w[3x2], J_w_dot q_dot[3], w[3], C3 in F[2x3], axes[2x3] (row-major).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+
+import numpy as np
+
+SOURCE = Path(__file__).with_name('_plant_step.c')
+_LOCK = threading.Lock()
+_LIB: ctypes.CDLL | None = None
+_TRIED = False
+_DOUBLES = ctypes.c_void_p     # callers pass arr.ctypes.data of C-contiguous float64 arrays
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    for d in (Path(base) / 'tvc_sim', Path(tempfile.gettempdir()) / f'tvc_sim-{os.getuid()}'):
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            if os.access(d, os.W_OK):
+                return d
+        except OSError:
+            continue
+    raise OSError('no writable cache directory for the compiled plant step')
+
+
+def _build() -> ctypes.CDLL:
+    src = SOURCE.read_bytes()
+    digest = hashlib.sha256(src).hexdigest()[:16]
+    target = _cache_dir() / f'_plant_step_{digest}.so'
+    if not target.exists():
+        tmp = target.with_suffix(f'.{os.getpid()}.tmp')
+        cc = os.environ.get('CC', 'cc')
+        subprocess.run([cc, '-O2', '-shared', '-fPIC', '-o', str(tmp), str(SOURCE), '-lm'],
+                       check=True, capture_output=True, timeout=120)
+        os.replace(tmp, target)
+    lib = ctypes.CDLL(str(target))
+    lib.tvc_layout.argtypes = [ctypes.c_int]
+    lib.tvc_layout.restype = ctypes.c_int
+    lib.tvc_advance.argtypes = [_DOUBLES, _DOUBLES, ctypes.c_int, _DOUBLES, _DOUBLES, _DOUBLES]
+    lib.tvc_advance.restype = None
+    lib.tvc_terms.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
+    lib.tvc_terms.restype = None
+    return lib
+
+
+def load() -> ctypes.CDLL | None:
+    """The compiled step library, or None when it cannot be built here."""
+    global _LIB, _TRIED
+    with _LOCK:
+        if not _TRIED:
+            _TRIED = True
+            try:
+                _LIB = _build()
+            except (OSError, subprocess.SubprocessError):
+                _LIB = None
+        return _LIB
