@@ -108,6 +108,8 @@ class SerialBridgeNode(LifecycleNode):
         d('clock_drift_ppm', 200.0, 'largest DAQ-slower-than-host clock drift followed, ppm',
           fr(0.0, 10000.0))
         d('diagnostics_period', 1.0, '/diagnostics period, s', fr(0.05, 60.0))
+        d('max_command_age', 0.0, 'valves/command older than this (node clock - stamp) is dropped, s; '
+          '0: one DAQ period (platform daq.rate)', fr(0.0, 1.0))
         d('imu_lower_frame', 'imu_lower_link', 'frame_id of imu/lower/data_raw')
         d('imu_upper_frame', 'imu_upper_link', 'frame_id of imu/upper/data_raw')
         c = 'calibration.'
@@ -155,11 +157,9 @@ class SerialBridgeNode(LifecycleNode):
             self.configure_error = str(exc)
             return TransitionCallbackReturn.FAILURE
         self.period = self.platform.daq.period
-        self._frames = {'lower': self._param('imu_lower_frame'), 'upper': self._param('imu_upper_frame')}
         self.period_ns = int(round(self.period * 1e9))
-        var_a, var_g = SensorModel(self.platform, 0, 'gimbaled').imu_covariances()
-        self._cov_a = [var_a, 0.0, 0.0, 0.0, var_a, 0.0, 0.0, 0.0, var_a]
-        self._cov_g = [var_g, 0.0, 0.0, 0.0, var_g, 0.0, 0.0, 0.0, var_g]
+        self.max_age_ns = int(round((self._param('max_command_age') or self.period) * 1e9))
+        self._msgs = self._messages()
         self.decoder = StreamDecoder(accept=(p.SensorFrame,))
         self._link = SerialLink(self._param('port'), self._param('baud'), self.decoder,
                                 self._on_frames, self._first_frame, self._on_link_state,
@@ -240,39 +240,50 @@ class SerialBridgeNode(LifecycleNode):
                     self._stamps.popitem(last=False)
                 self._daq_status = f.status
 
+    def _messages(self) -> dict:
+        """The messages the reader thread refills and publishes for every sample set (its own)."""
+        var_a, var_g = SensorModel(self.platform, 0, 'gimbaled').imu_covariances()
+        msgs = {}
+        for key in ('lower', 'upper'):
+            m = Imu()
+            m.header.frame_id = self._param(f'imu_{key}_frame')
+            m.orientation_covariance[0] = -1.0
+            m.angular_velocity_covariance = [var_g, 0.0, 0.0, 0.0, var_g, 0.0, 0.0, 0.0, var_g]
+            m.linear_acceleration_covariance = [var_a, 0.0, 0.0, 0.0, var_a, 0.0, 0.0, 0.0, var_a]
+            msgs[key] = m
+        msgs['joints'] = JointState(name=JOINT_NAMES)
+        msgs['actuators'] = ActuatorState()
+        msgs['actuators'].header.frame_id = BASE_FRAME
+        return msgs
+
     def _publish(self, f: p.SensorFrame, stamp_ns: int) -> None:
         m = self.calibrator.convert(f)
         stamp = Time(nanoseconds=stamp_ns).to_msg()
+        msgs = self._msgs
         for key, accel, gyro in (('lower', m.accel_lower, m.gyro_lower),
                                  ('upper', m.accel_upper, m.gyro_upper)):
             if accel is None:
                 self.counters['imu_faults'] += 1
                 continue
-            msg = Imu()
+            msg = msgs[key]
             msg.header.stamp = stamp
-            msg.header.frame_id = self._frames[key]
-            msg.orientation_covariance[0] = -1.0
-            msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = map(float, gyro)
-            msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = \
-                map(float, accel)
-            msg.angular_velocity_covariance = self._cov_g
-            msg.linear_acceleration_covariance = self._cov_a
+            w, a = msg.angular_velocity, msg.linear_acceleration
+            w.x, w.y, w.z = float(gyro[0]), float(gyro[1]), float(gyro[2])
+            a.x, a.y, a.z = float(accel[0]), float(accel[1]), float(accel[2])
             self._pubs[key].publish(msg)
         if m.gimbal is not None:
-            js = JointState()
+            js = msgs['joints']
             js.header.stamp = stamp
-            js.name = JOINT_NAMES
             js.position = [float(m.gimbal[0]), float(m.gimbal[1])]
             self._pubs['joints'].publish(js)
-        a = ActuatorState()
-        a.header.stamp = stamp
-        a.header.frame_id = BASE_FRAME
-        a.pressure_a = [float(x) for x in m.pressure_a]
-        a.pressure_b = [float(x) for x in m.pressure_b]
-        a.supply_pressure = m.supply_pressure
-        a.force = [float(x) for x in m.force]
-        a.spool_angle = [float(x) for x in m.spool_angle]
-        self._pubs['actuators'].publish(a)
+        act = msgs['actuators']
+        act.header.stamp = stamp
+        act.pressure_a = m.pressure_a
+        act.pressure_b = m.pressure_b
+        act.supply_pressure = m.supply_pressure
+        act.force = m.force
+        act.spool_angle = m.spool_angle
+        self._pubs['actuators'].publish(act)
 
     # --- ROS -> DAQ (executor thread) ---------------------------------------
     def _null_bytes(self) -> bytes:
@@ -288,15 +299,15 @@ class SerialBridgeNode(LifecycleNode):
             return
         stamp_ns = Time.from_msg(cmd.header.stamp).nanoseconds
         age_ns = self.get_clock().now().nanoseconds - stamp_ns
-        if age_ns > self.period_ns:
+        if age_ns > self.max_age_ns:
             self.counters['commands_stale'] += 1
             self.get_logger().warning(f'dropped a valve command {age_ns * 1e-6:.1f} ms old '
-                                      f'(older than one period)', throttle_duration_sec=1.0)
+                                      f'(limit {self.max_age_ns * 1e-6:.1f} ms)', throttle_duration_sec=1.0)
             return
         with self._lock:
             answered = self._stamps.get(stamp_ns)
         frame = self._frame_for(cmd, stamp_ns, answered)
-        deadline = time.monotonic_ns() + self.period_ns - max(age_ns, 0)
+        deadline = time.monotonic_ns() + self.max_age_ns - max(age_ns, 0)
         if self._link.submit(p.encode_valve(frame), deadline):
             self.counters['commands_null' if frame.null else 'commands_forwarded'] += 1
 

@@ -1,0 +1,223 @@
+"""The bridge node against the DAQ emulator over a real pseudo-terminal."""
+
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.time import Time
+from sensor_msgs.msg import Imu, JointState
+from tvc_interfaces.msg import ActuatorState, SpoolProfile, ValveCommand
+from tvc_model.params import load_platform
+from tvc_model.stepper import StepperPlanner
+from tvc_testing.fixtures import spin_until
+
+from tvc_daq_bridge import protocol as p
+from tvc_daq_bridge.emulator import DaqEmulator
+from tvc_daq_bridge.serial_node import SerialBridgeNode
+
+PLATFORM = load_platform()
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture
+def rig(tmp_path, node_factory, executor):
+    """An emulator on a pty behind a symlink, the bridge node on it, and a probe node."""
+    link = str(tmp_path / 'daq')
+    emu = DaqEmulator(PLATFORM, link=link, seed=7)
+    emu.start()
+    bridge = node_factory(SerialBridgeNode, parameter_overrides=[
+        Parameter('port', value=link), Parameter('diagnostics_period', value=0.2),
+        Parameter('reconnect_backoff_max', value=0.2),
+        # a loaded CI machine may take longer than one period for the probe's round trip
+        Parameter('max_command_age', value=0.2)])
+    probe = node_factory('probe')
+    got = {k: [] for k in ('lower', 'upper', 'joints', 'actuators', 'diag')}
+    probe.create_subscription(Imu, 'imu/lower/data_raw', got['lower'].append, qos_profile_sensor_data)
+    probe.create_subscription(Imu, 'imu/upper/data_raw', got['upper'].append, qos_profile_sensor_data)
+    probe.create_subscription(JointState, 'gimbal/joint_states', got['joints'].append,
+                              qos_profile_sensor_data)
+    probe.create_subscription(ActuatorState, 'actuators/state', got['actuators'].append,
+                              qos_profile_sensor_data)
+    probe.create_subscription(DiagnosticArray, '/diagnostics', got['diag'].append, RELIABLE)
+    cmd_pub = probe.create_publisher(ValveCommand, 'valves/command', RELIABLE)
+    yield emu, bridge, probe, got, cmd_pub
+    if bridge._link is not None:
+        bridge._stop_link()
+    emu.stop()
+
+
+def fresh_sample(executor, got, cmd_pub):
+    """Wait until the command publisher is matched, then return a sample set just received."""
+    assert spin_until(executor, lambda: cmd_pub.get_subscription_count() >= 1, timeout=10.0)
+    n = len(got['lower'])
+    assert spin_until(executor, lambda: len(got['lower']) > n, timeout=5.0)
+    return got['lower'][-1]
+
+
+def activate(bridge):
+    assert bridge.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert bridge.trigger_activate() == TransitionCallbackReturn.SUCCESS
+
+
+def stamp_ns(msg) -> int:
+    return Time.from_msg(msg.header.stamp).nanoseconds
+
+
+def command(stamp, motions, null=False) -> ValveCommand:
+    c = ValveCommand()
+    c.header.stamp = stamp
+    c.null = null
+    for slot, m in zip(c.valves, motions):
+        slot.start_angle, slot.start_velocity, slot.target_angle = (
+            m.start_angle, m.start_velocity, m.target_angle)
+        slot.durations = [float(x) for x in m.durations]
+        slot.accelerations = [float(x) for x in m.accelerations]
+    return c
+
+
+def test_lifecycle_topics_and_stamps(rig, executor):
+    emu, bridge, probe, got, _ = rig
+    assert bridge.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert not bridge._link.connected                       # the port opens on activate
+    assert bridge.trigger_activate() == TransitionCallbackReturn.SUCCESS
+    assert bridge._link.connected
+    assert spin_until(executor, lambda: len(got['joints']) >= 25 and len(got['actuators']) >= 25
+                      and len(got['upper']) >= 25, timeout=10.0)
+    now = bridge.get_clock().now().nanoseconds
+    lower = got['lower']
+    stamps = np.array([stamp_ns(m) for m in lower])
+    assert np.all(np.diff(stamps) > 0)
+    # one stamp per DAQ sample set, 20 ms apart to within the latency jitter of the estimate
+    assert np.median(np.diff(stamps)) == pytest.approx(20e6, abs=0.5e6)
+    assert 0 < now - stamps[-1] < 0.5e9
+    common = {stamp_ns(m) for m in got['joints']} & {stamp_ns(m) for m in got['actuators']} & set(stamps)
+    assert len(common) >= 20                                # every topic of a set carries its stamp
+    m = lower[-1]
+    assert m.header.frame_id == 'imu_lower_link' and got['upper'][-1].header.frame_id == 'imu_upper_link'
+    assert m.orientation_covariance[0] == -1.0 and m.linear_acceleration_covariance[0] > 0.0
+    assert m.linear_acceleration.z == pytest.approx(9.81, abs=1.0)       # at rest, vertical (eq. 5.1)
+    assert list(got['joints'][-1].name) == ['gimbal_alpha_joint', 'gimbal_beta_joint']
+    assert list(got['joints'][-1].position) == [0.0, 0.0]
+    a = got['actuators'][-1]
+    assert a.supply_pressure == pytest.approx(PLATFORM.hydraulics.supply_pressure, rel=0.01)
+    assert all(math.isnan(x) for x in a.spool_angle) and a.header.frame_id == 'base_link'
+    # the first thing the DAQ heard was a null command
+    assert emu.received and emu.received[0][1].null
+    assert bridge.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+    assert not bridge._link.connected
+    assert spin_until(executor, lambda: len(emu.received) >= 2 and emu.received[-1][1].null)
+    assert bridge.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+
+
+def test_command_reaches_the_daq_and_moves_the_spool(rig, executor):
+    emu, bridge, probe, got, cmd_pub = rig
+    activate(bridge)
+    for _ in range(5):              # the emulator drops a command that comes a period late
+        sample = fresh_sample(executor, got, cmd_pub)
+        planners = [StepperPlanner(PLATFORM.valve) for _ in range(2)]
+        t = stamp_ns(sample) * 1e-9
+        motions = [pl.plan(t, x) for pl, x in zip(planners, (0.05, -0.05))]
+        cmd_pub.publish(command(sample.header.stamp, motions))
+        if spin_until(executor, lambda: emu.stats.commands >= 1, timeout=1.0):
+            break
+    assert emu.stats.commands == 1
+    frame = [f for _, f in emu.received if not f.null][-1]
+    assert frame.flags & p.FLAG_REPLY_VALID
+    with bridge._lock:
+        answered = bridge._stamps[stamp_ns(sample)]
+    assert (frame.reply_seq, frame.t_start_us) == answered    # it answers that very sample set
+    step = PLATFORM.valve.step_angle
+    assert [v.target for v in frame.valves] == [round(0.05 / step), round(-0.05 / step)]
+    assert spin_until(executor, lambda: abs(emu._valves[0].state(emu.t)[0] - 0.05) < step, timeout=5.0)
+    assert bridge.counters['commands_forwarded'] >= 1
+    # a command older than max_command_age is dropped, never sent
+    sent = bridge._link.stats.sent
+    old = Time(nanoseconds=stamp_ns(sample) - 1_000_000_000).to_msg()
+    cmd_pub.publish(command(old, motions))
+    assert spin_until(executor, lambda: bridge.counters['commands_stale'] == 1)
+    # an invalid command is rejected: the DAQ gets the null instead
+    fresh = fresh_sample(executor, got, cmd_pub)
+    bad = command(fresh.header.stamp, motions)
+    bad.valves[0].accelerations = [math.nan] * len(bad.valves[0].accelerations)
+    n_null = emu.stats.null_commands
+    cmd_pub.publish(bad)
+    assert spin_until(executor, lambda: emu.stats.null_commands > n_null, timeout=5.0)
+    assert bridge.counters['commands_rejected'] == 1
+    assert bridge._link.stats.sent == sent + 1
+
+
+def test_disconnect_reconnect_sends_null_first_and_never_replays(rig, executor):
+    emu, bridge, probe, got, cmd_pub = rig
+    activate(bridge)
+    fresh_sample(executor, got, cmd_pub)
+    emu.request_disconnect(reconnect_after=0.5)
+    assert spin_until(executor, lambda: not bridge._link.connected, timeout=5.0)
+    # a command published while the port is away is dropped, not kept for later
+    last = got['lower'][-1]
+    cmd_pub.publish(command(last.header.stamp, [StepperPlanner(PLATFORM.valve).plan(0.0, 0.1)] * 2))
+    assert spin_until(executor, lambda: bridge.counters['commands_disconnected'] >= 1
+                      or bridge.counters['commands_stale'] >= 1)
+    n = len(got['lower'])
+    assert spin_until(executor, lambda: bridge._link.connected and len(got['lower']) > n + 5,
+                      timeout=10.0)
+    second = [f for conn, f in emu.received if conn == 2]
+    assert second and all(f.null for f in second)            # the null first, nothing replayed
+    assert bridge._link.stats.opens == 2 and bridge._link.stats.disconnects == 1
+    stamps = [stamp_ns(m) for m in got['lower']]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))   # monotonic across the reconnection
+    assert spin_until(executor, lambda: any(_diag(d).get('reconnects') == '1' for d in got['diag']))
+    d = _diag(got['diag'][-1])
+    for key in ('frame_rate_hz', 'crc_errors', 'resyncs', 'seq_gaps', 'latency_p50_us',
+                'latency_p99_us', 'connected'):
+        assert key in d
+
+
+def _diag(arr: DiagnosticArray) -> dict:
+    return {kv.key: kv.value for kv in arr.status[0].values}
+
+
+def test_corrupted_stream_is_resynchronised(tmp_path, node_factory, executor):
+    link = str(tmp_path / 'daq')
+    emu = DaqEmulator(PLATFORM, link=link, corrupt_probability=0.003, drop_probability=0.05, seed=11)
+    emu.start()
+    try:
+        bridge = node_factory(SerialBridgeNode, parameter_overrides=[Parameter('port', value=link)])
+        activate(bridge)
+        assert spin_until(executor, lambda: bridge.decoder.stats.frames >= 100, timeout=15.0)
+        st = bridge.decoder.stats
+        assert st.crc_errors + st.framing_errors + st.format_errors > 0 and st.resyncs > 0
+        assert st.seq_gaps > 0
+        # every frame the emulator wrote intact came through (none lost to resynchronisation)
+        lost = st.seq_gaps
+        assert lost <= emu.stats.frames_dropped + emu.stats.bytes_corrupted
+        bridge._stop_link()
+    finally:
+        emu.stop()
+
+
+def test_missing_port_then_appearing(tmp_path, node_factory, executor):
+    link = str(tmp_path / 'daq')
+    bridge = node_factory(SerialBridgeNode, parameter_overrides=[
+        Parameter('port', value=link), Parameter('reconnect_backoff_max', value=0.1)])
+    activate(bridge)                                        # activation succeeds; the link retries
+    assert not bridge._link.connected
+    emu = DaqEmulator(PLATFORM, link=link)
+    emu.start()
+    try:
+        assert spin_until(executor, lambda: bridge.decoder.stats.frames >= 3, timeout=10.0)
+        assert bridge._link.stats.open_failures >= 1
+        assert emu.received[0][1].null
+        bridge._stop_link()
+    finally:
+        emu.stop()
+
+
+def test_bad_parameters_fail_configuration(node_factory):
+    bridge = node_factory(SerialBridgeNode, parameter_overrides=[
+        Parameter('calibration.encoder_sign', value=[1, 3])])
+    assert bridge.trigger_configure() == TransitionCallbackReturn.FAILURE
+    assert 'encoder_sign' in bridge.configure_error
