@@ -20,6 +20,7 @@ import threading
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -115,7 +116,10 @@ class BagRecorder(Node):
                                 max_bag_duration=g('max_bag_duration').value)
         self._recorded: dict[str, object] = {}
         self._warned: set[str] = set()
-        self._timer = self.create_timer(g('polling_interval').value, self.discover)
+        # discovery polls on the steady clock: under sim time the node clock only moves once the
+        # plant publishes /clock, and a lock-step plant waits for the recorder before it does
+        self._timer = self.create_timer(g('polling_interval').value, self.discover,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording to {self.writer.path}')
 
     @property

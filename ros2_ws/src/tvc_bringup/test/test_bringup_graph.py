@@ -62,6 +62,10 @@ def test_launch_arguments_are_typed_and_validated():
     nodes = by_name(simulation_graph(opts, fake_share))
     assert nodes['controller'].parameters['kp'] == 2e5
     assert nodes['recorder'].arguments == ['-a', '-o', '/tmp/x']
+    # the lock-step plant holds set 0 until the recorder listens
+    assert nodes['plant'].parameters['start_subscribers'] == ['sim/ground_truth']
+    assert '-p' in (args := nodes['plant'].ros_arguments('tvc'))
+    assert 'start_subscribers:=[sim/ground_truth]' in args
 
 
 @pytest.mark.parametrize('args,match', [

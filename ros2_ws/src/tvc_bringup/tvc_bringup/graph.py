@@ -57,6 +57,8 @@ def _param_text(value: Any) -> str:
         return 'true' if value else 'false'
     if isinstance(value, float):
         return repr(value)
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_param_text(v) for v in value) + ']'
     return str(value)
 
 
@@ -155,6 +157,9 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
                      {'joint': opts.joint, 'load': opts.load, 'fluid': opts.fluid, 'seed': opts.seed,
                       'mode': opts.mode, 'duration': float(opts.duration)},
                      _config(opts, 'tvc_sim', 'plant', share), required=opts.duration > 0)
+    if opts.record and opts.mode == 'lockstep':
+        # set 0 waits for the recorder, which subscribes the ground truth with the plant's topics
+        plant.parameters['start_subscribers'] = ['sim/ground_truth']
     # The recorder starts first so that it has discovered the topics before step 0.
     nodes = recorder_node(opts) + control_nodes(opts, share) + [plant]
     return _apply_overrides(nodes, opts)

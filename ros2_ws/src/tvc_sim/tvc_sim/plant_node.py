@@ -124,7 +124,8 @@ class PlantNode(Node):
 
         # counters and state of the step loop
         self.step = 0                  # index of the last published sensor set
-        self.stats = {'steps': 0, 'missed': 0, 'rejected': 0, 'discarded': 0, 'resynchronised': 0}
+        self.stats = {'steps': 0, 'missed': 0, 'rejected': 0, 'discarded': 0, 'resynchronised': 0,
+                      'start_retries': 0}
         self.compute_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)      # wall s per step
         self.compute_cpu_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)  # thread CPU s per step
         self.finished = False
@@ -186,8 +187,12 @@ class PlantNode(Node):
             ('period', 0.0, desc('step period, s; 0 = platform.daq rate (20 ms)', fr=(0.0, 1.0))),
             ('command_timeout', 1.0, desc('lockstep: wall s to wait for a step\'s command before '
                                           'sending the valves to null', read_only=False, fr=(0.001, 60.0))),
-            ('start_timeout', 10.0, desc('lockstep: wall s to wait for a valves/command publisher '
-                                         'before the first step', fr=(0.0, 600.0))),
+            ('start_timeout', 10.0, desc('lockstep: wall s to wait for the loop before the first step, '
+                                         'and for the first command (set 0 is re-published until '
+                                         'it is answered)', fr=(0.0, 600.0))),
+            ('start_subscribers', [''], desc('lockstep: topics that must each have a subscriber '
+                                             'before set 0 (e.g. sim/ground_truth for a recorder); '
+                                             'empty = any sensor topic')),
             ('watchdog_periods', 2, desc('realtime: periods without a valid command before the '
                                          'valves go to null', ir=(1, 1000))),
             ('duration', 0.0, desc('sim s to run, then exit; 0 = forever', fr=(0.0, 1e6))),
@@ -244,8 +249,10 @@ class PlantNode(Node):
         """
         sensor_topics = [*(f'imu/{n}/data_raw' for n in IMU_NAMES), 'gimbal/joint_states',
                          'actuators/state', 'sim/ground_truth']
-        connected = (self.count_publishers('valves/command') > 0
-                     and any(self.count_subscribers(t) > 0 for t in sensor_topics))
+        required = [t for t in self.get_parameter('start_subscribers').value if t]
+        listening = (all(self.count_subscribers(t) > 0 for t in required) if required
+                     else any(self.count_subscribers(t) > 0 for t in sensor_topics))
+        connected = self.count_publishers('valves/command') > 0 and listening
         if not connected:
             if time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
                 return
@@ -282,6 +289,15 @@ class PlantNode(Node):
             return
         self._awaiting = False
         self._disarm_timeout()
+        if self.step == 0 and self.stats['steps'] == 0 and \
+                time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
+            # the loop's subscriptions may still be matching: offer set 0 again (same stamp)
+            self.stats['start_retries'] += 1
+            self.get_logger().info('set 0 not answered yet: publishing it again',
+                                   throttle_duration_sec=1.0)
+            self._publish_set(self.t_ns(0))
+            self._await_command()
+            return
         self.stats['missed'] += 1
         self.get_logger().warn(f'no valid valves/command for step {self.step} within '
                                f'{self.command_timeout} s: valves to null',
