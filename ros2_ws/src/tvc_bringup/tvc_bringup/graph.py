@@ -124,7 +124,9 @@ def control_nodes(opts: GraphOptions, share: callable) -> list[NodeSpec]:
                                               ('imu/data', 'imu/estimate')]))
     nodes += [
         NodeSpec('tvc_control', 'trajectory', 'trajectory',
-                 {**sim_time, 'trajectory': opts.trajectory, 'joint': opts.joint},
+                 # in lock-step, sim time starts at 0 with the run: rest from there
+                 {**sim_time, 'trajectory': opts.trajectory, 'joint': opts.joint,
+                  **({'start_time': 0.0} if opts.mode == 'lockstep' else {})},
                  _config(opts, 'tvc_control', 'trajectory', share)),
         NodeSpec('tvc_control', 'controller', 'controller',
                  {**sim_time, 'controller': opts.controller, 'joint': opts.joint, 'load': opts.load},

@@ -27,6 +27,29 @@ def _stamp(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+def test_start_time_anchors_the_rest(node_factory, executor):
+    # The lock-step graph sets start_time 0: a first clock reading at 1.2 s is already
+    # 1.2 s into the rest, whatever the node missed.
+    node = node_factory(TrajectoryNode, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
+        Parameter('start_time', value=0.0), Parameter('rest_duration', value=2.0)])
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
+    clock = probe.create_publisher(Clock, '/clock', 10)
+    assert spin_until(executor, lambda: clock.get_subscription_count() > 0
+                      and node.count_subscribers('attitude/setpoint') > 0)
+    ref = Trajectory(TrajectorySpec(kind='circle', amplitude=math.radians(10.0), rest_duration=2.0), H)
+    for t in (1.2, 1.98, 2.5):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
+        n = len(got)
+        clock.publish(msg)
+        assert spin_until(executor, lambda: len(got) > n, timeout=3.0)
+        assert got[-1].theta == pytest.approx(ref(t).theta) and got[-1].phi == pytest.approx(ref(t).phi)
+    assert got[0].theta == 0.0 and got[-1].theta == pytest.approx(math.radians(10.0))
+
+
 def test_sim_time_rest_then_circle(node_factory, executor):
     node = node_factory(TrajectoryNode, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),

@@ -3,8 +3,10 @@
 A timer at ``rate`` (default ``platform.daq.rate``) on the node clock (sim time
 honoured: with ``use_sim_time`` it advances with ``/clock``) evaluates the
 trajectory of :mod:`tvc_control.trajectories` at ``t = now - t0``, ``t0`` being
-the first non-zero clock reading, so the rest at the vertical also happens in
-simulation.  Setpoints outside the actuators' stroke are clipped
+``start_time`` when it is set (>= 0; the lock-step graph sets 0, where the
+plant's /clock begins, so the rest lines up with the estimator's at-rest
+calibration) and the first non-zero clock reading otherwise (e.g. a bag's
+/clock), so the rest at the vertical also happens in simulation.  Setpoints outside the actuators' stroke are clipped
 (``clipped = true``) or rejected (not published), by ``out_of_reach``.
 Changing a trajectory parameter at run time restarts the trajectory (rest
 first).
@@ -63,6 +65,9 @@ class TrajectoryNode(Node):
                 lo=-2.0 * math.pi, hi=2.0 * math.pi)
         rate = declare(self, 'rate', self._platform.daq.rate, 'Hz: publishing rate (default: DAQ rate)',
                        lo=1.0, hi=1000.0, read_only=True)
+        start_time = declare(self, 'start_time', -1.0, 's on the node clock where the trajectory '
+                             'starts (its rest first); < 0: the first clock reading',
+                             lo=-1.0, hi=1e9, read_only=True)
         joint = declare(self, 'joint', 'gimbaled', 'joint the reachability check is for',
                         choices=JOINTS, read_only=True)
         declare(self, 'out_of_reach', 'clip', 'setpoint outside the stroke: clip or reject',
@@ -72,7 +77,9 @@ class TrajectoryNode(Node):
 
         self._kinematics = PlatformKinematics(self._platform, joint)   # ValueError on an unknown joint
         self._trajectory, self._reach = self._build({})
-        self._t0: Time | None = None
+        self._t0: Time | None = (Time(nanoseconds=int(round(start_time * 1e9)),
+                                      clock_type=self.get_clock().clock_type)
+                                 if start_time >= 0.0 else None)
         self.rejected = 0
         self._pub = self.create_publisher(AttitudeSetpoint, 'attitude/setpoint', 10)
         self._timer = self.create_timer(1.0 / rate, self._tick)
