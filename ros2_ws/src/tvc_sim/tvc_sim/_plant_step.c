@@ -2,7 +2,7 @@
  * PlantModel._step / PlantModel._solve (and the same physics as
  * tvc_sim.dynamics, tvc_model.kinematics and tvc_model.hydraulics), written
  * out in C for speed.  tvc_sim/test/test_sim_fast_core.py holds the two to
- * 1e-9.  Built and loaded by tvc_sim.fast_core; see there for the layout of
+ * 1e-7.  Built and loaded by tvc_sim.fast_core; see there for the layout of
  * the parameter and state arrays. */
 #include <math.h>
 
@@ -223,6 +223,38 @@ static void flow(const double *P, double a, double dp, double *q, double *s)
     *s = ka * rr * (0.5 * dp * dp + P[P_DPT2]) / ss;
 }
 
+/* PlantModel._chamber */
+static void chamber_c(const double *P, double base, double cb, double a_in, double a_out, double demand,
+                      double d_demand, double guess, double *pout, double *dpdv)
+{
+    double ps = P[P_PS], pt = P[P_PT];
+#define RESID(xx, rr, dd) do { double q1, s1, q2, s2; flow(P, a_in, ps - (xx), &q1, &s1); \
+        flow(P, a_out, (xx) - pt, &q2, &s2); rr = (xx) - base - cb * (q1 - q2 + demand); \
+        dd = 1.0 + cb * (s1 + s2); } while (0)
+    double lo = P[P_PVAP], r, dr;
+    RESID(lo, r, dr);
+    if (r >= 0.0) { *pout = lo; *dpdv = 0.0; return; }
+    double hi = guess;
+    if (ps > hi) hi = ps;
+    if (base > hi) hi = base;
+    hi += 1e5;
+    RESID(hi, r, dr);
+    while (r <= 0.0) { hi = 2.0 * hi + 1e6; RESID(hi, r, dr); }
+    double x = guess < lo ? lo : (guess > hi ? hi : guess);
+    for (int it = 0; it < 100; ++it) {
+        RESID(x, r, dr);
+        if (r > 0.0) hi = x; else lo = x;
+        double nx = x - r / dr;
+        if (!(lo < nx && nx < hi)) nx = 0.5 * (lo + hi);
+        if (fabs(nx - x) <= 1e-12 * (1.0 + fabs(x)) || hi - lo <= 1e-12 * (1.0 + fabs(x))) { x = nx; break; }
+        x = nx;
+    }
+    RESID(x, r, dr);
+#undef RESID
+    *pout = x;
+    *dpdv = cb * d_demand / dr;
+}
+
 /* PlantModel._solve */
 static void solve(const double *P, const Terms *T, const double *qdb, const double *pb,
                   const double *qdp, double bh, const double *th, double *xout, double *pout)
@@ -250,7 +282,7 @@ static void solve(const double *P, const Terms *T, const double *qdb, const doub
         }
     const double ae = P[P_AE], acc = P[P_AC];
     for (int it = 0; it < 12; ++it) {
-        double f[2], d[2], dps[2][6];
+        double f[2], d[2];
         for (int i = 0; i < 2; ++i) {
             double ji0 = T->jl[i][0], ji1 = T->jl[i][1];
             double v = ji0 * x0 + ji1 * x1;
@@ -259,21 +291,13 @@ static void solve(const double *P, const Terms *T, const double *qdb, const doub
             friction(P, v, &ff, &dff);
             stop(P, i, length, v, &fs, &dsl, &dsv);
             if (comp) {
-                double pa = p[2 * i], pbb = p[2 * i + 1];
-                double qa1, sa1, qa2, sa2, qb1, sb1, qb2, sb2;
-                flow(P, ao[i], P[P_PS] - pa, &qa1, &sa1);
-                flow(P, ac[i], pa - P[P_PT], &qa2, &sa2);
-                flow(P, ao[i], pbb - P[P_PT], &qb1, &sb1);
-                flow(P, ac[i], P[P_PS] - pbb, &qb2, &sb2);
-                double ca = cb[2 * i], cbb = cb[2 * i + 1];
-                double ra = pa - pb[2 * i] - ca * (qa1 - qa2 - ae * v);
-                double rb = pbb - pb[2 * i + 1] - cbb * (acc * v - (qb1 - qb2));
-                double ja = 1.0 + ca * (sa1 + sa2), jb = 1.0 + cbb * (sb1 + sb2);
-                double ga = ca * ae, gb = -cbb * acc;
-                f[i] = (pa - ra / ja) * ae - (pbb - rb / jb) * acc - ff + fs;
-                d[i] = -ae * ga / ja + acc * gb / jb - dff + dsv + bh * dsl;
-                dps[i][0] = ra; dps[i][1] = ja; dps[i][2] = ga;
-                dps[i][3] = rb; dps[i][4] = jb; dps[i][5] = gb;
+                double pa, pbb, dpa, dpb;
+                chamber_c(P, pb[2 * i], cb[2 * i], ao[i], ac[i], -ae * v, -ae, p[2 * i], &pa, &dpa);
+                chamber_c(P, pb[2 * i + 1], cb[2 * i + 1], ac[i], ao[i], acc * v, acc, p[2 * i + 1], &pbb, &dpb);
+                p[2 * i] = pa;
+                p[2 * i + 1] = pbb;
+                f[i] = pa * ae - pbb * acc - ff + fs;
+                d[i] = ae * dpa - acc * dpb - dff + dsv + bh * dsl;
             } else {
                 double kk = P[P_K], pa, pbb, dpa, dpb;
                 chamber(ao[i], ac[i], ae * v / kk, P[P_PS], P[P_PT], &pa, &dpa);
@@ -298,14 +322,6 @@ static void solve(const double *P, const Terms *T, const double *qdb, const doub
         double dx1 = -(k00 * r1 - k10 * r0) / det;
         x0 += dx0;
         x1 += dx1;
-        if (comp)
-            for (int i = 0; i < 2; ++i) {
-                double dv = T->jl[i][0] * dx0 + T->jl[i][1] * dx1;
-                double na = p[2 * i] - (dps[i][0] + dps[i][2] * dv) / dps[i][1];
-                double nb = p[2 * i + 1] - (dps[i][3] + dps[i][5] * dv) / dps[i][4];
-                p[2 * i] = na > P[P_PVAP] ? na : P[P_PVAP];
-                p[2 * i + 1] = nb > P[P_PVAP] ? nb : P[P_PVAP];
-            }
         if (fabs(dx0) + fabs(dx1) <= 1e-12 * (1.0 + fabs(x0) + fabs(x1))) break;
     }
     xout[0] = x0; xout[1] = x1;

@@ -5,7 +5,7 @@ per step in Python, so at the required <= 2 ms step the model runs at only
 ~10x real time; the same step in C runs at more than 100x.  The C file is a
 line-by-line transcription of ``PlantModel._step``/``_solve`` and of the
 kinematics, dynamics and hydraulics it calls; test_sim_fast_core.py keeps the
-two in agreement to 1e-9.  The library is compiled with the system C compiler
+two in agreement to 1e-7.  The library is compiled with the system C compiler
 (``$CC`` or ``cc``, which the workspace set-up already requires) into
 ``$XDG_CACHE_HOME/tvc_sim`` (or the temp directory), keyed by the source's
 hash; when no compiler is available :func:`load` returns None and the model

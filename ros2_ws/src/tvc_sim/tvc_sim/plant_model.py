@@ -392,7 +392,6 @@ class PlantModel:
         for _ in range(12):
             f = [0.0, 0.0]
             d = [0.0, 0.0]
-            dps = [None, None]
             for i in range(2):
                 ji0, ji1 = jrows[i]
                 v = ji0 * x0 + ji1 * x1
@@ -401,22 +400,15 @@ class PlantModel:
                 fs, dfs_dl, dfs_dv = act.stop(i, length, v)
                 a_o, a_c = areas[i]
                 if compressible:
-                    pa, pb = p[2 * i], p[2 * i + 1]
-                    qa1, sa1 = valve.regularized_flow(a_o, valve.supply - pa)
-                    qa2, sa2 = valve.regularized_flow(a_c, pa - valve.tank)
-                    qb1, sb1 = valve.regularized_flow(a_o, pb - valve.tank)
-                    qb2, sb2 = valve.regularized_flow(a_c, valve.supply - pb)
-                    ca, cbb = cb[2 * i], cb[2 * i + 1]
-                    ra = pa - float(p_b[2 * i]) - ca * (qa1 - qa2 - act.a_e * v)
-                    rb = pb - float(p_b[2 * i + 1]) - cbb * (act.a_c * v - (qb1 - qb2))
-                    ja = 1.0 + ca * (sa1 + sa2)
-                    jb = 1.0 + cbb * (sb1 + sb2)
-                    ga = ca * act.a_e
-                    gb = -cbb * act.a_c
-                    # delta p = -(r + g dv) / j  ->  linearized force constant part and slope
-                    f[i] = (pa - ra / ja) * act.a_e - (pb - rb / jb) * act.a_c - ff + fs
-                    d[i] = -act.a_e * ga / ja + act.a_c * gb / jb - dff + dfs_dv + bh * dfs_dl
-                    dps[i] = (ra, ja, ga, rb, jb, gb)
+                    # each chamber pressure solved exactly for this speed (a scalar,
+                    # monotone equation), so the Newton iteration runs in q_dot only
+                    pa, dpa = self._chamber(float(p_b[2 * i]), cb[2 * i], a_o, a_c,
+                                            -act.a_e * v, -act.a_e, p[2 * i])
+                    pb, dpb = self._chamber(float(p_b[2 * i + 1]), cb[2 * i + 1], a_c, a_o,
+                                            act.a_c * v, act.a_c, p[2 * i + 1])
+                    p[2 * i], p[2 * i + 1] = pa, pb
+                    f[i] = pa * act.a_e - pb * act.a_c - ff + fs
+                    d[i] = act.a_e * dpa - act.a_c * dpb - dff + dfs_dv + bh * dfs_dl
                 else:
                     pa, pb, dpa, dpb = valve.pressures_and_slopes(a_o, a_c, v)
                     f[i] = pa * act.a_e - pb * act.a_c - ff + fs
@@ -434,15 +426,61 @@ class PlantModel:
             dx1 = -(k00 * r1 - k10 * r0) / det
             x0 += dx0
             x1 += dx1
-            if compressible:
-                for i in range(2):
-                    ra, ja, ga, rb, jb, gb = dps[i]
-                    dv = jrows[i][0] * dx0 + jrows[i][1] * dx1
-                    p[2 * i] = max(p[2 * i] - (ra + ga * dv) / ja, valve.vapour)
-                    p[2 * i + 1] = max(p[2 * i + 1] - (rb + gb * dv) / jb, valve.vapour)
             if abs(dx0) + abs(dx1) <= 1e-12 * (1.0 + abs(x0) + abs(x1)):
                 break
         return np.array([x0, x1]), np.array(p)
+
+    def _chamber(self, base: float, cb: float, a_in: float, a_out: float, demand: float,
+                 d_demand: float, guess: float) -> tuple[float, float]:
+        """Implicit compressible chamber pressure of one step and its speed slope.
+
+        Solves ``r(p) = p - base - cb (q(a_in, p_S - p) - q(a_out, p - p_T) + D) = 0``
+        (``cb = b h beta / V``, ``D`` the piston's volume-rate term, ``-A_e v`` for
+        A and ``+A_c v`` for B) by Newton's method safeguarded with bisection; the
+        root is unique because ``r`` rises monotonically.  Below the vapour
+        pressure the chamber is held at it (cavitation).
+
+        Returns
+        -------
+        p : float
+            Pa gauge.
+        dp_dv : float
+            Pa s/m, ``cb dD/dv / r'(p)`` (0 when cavitating).
+        """
+        valve = self.valve
+        ps, pt = valve.supply, valve.tank
+
+        def residual(x: float) -> tuple[float, float]:
+            q1, s1 = valve.regularized_flow(a_in, ps - x)
+            q2, s2 = valve.regularized_flow(a_out, x - pt)
+            return x - base - cb * (q1 - q2 + demand), 1.0 + cb * (s1 + s2)
+
+        lo = valve.vapour
+        r_lo, _ = residual(lo)
+        if r_lo >= 0.0:
+            return lo, 0.0
+        hi = max(guess, ps, base) + 1e5
+        r_hi, _ = residual(hi)
+        while r_hi <= 0.0:
+            hi = 2.0 * hi + 1e6
+            r_hi, _ = residual(hi)
+        x = min(max(guess, lo), hi)
+        for _ in range(100):
+            r, dr = residual(x)
+            if r > 0.0:
+                hi = x
+            else:
+                lo = x
+            step = r / dr
+            nx = x - step
+            if not lo < nx < hi:
+                nx = 0.5 * (lo + hi)
+            if abs(nx - x) <= 1e-12 * (1.0 + abs(x)) or hi - lo <= 1e-12 * (1.0 + abs(x)):
+                x = nx
+                break
+            x = nx
+        _, dr = residual(x)
+        return x, cb * d_demand / dr
 
     def _outputs(self, terms, qd, spool):
         """Actuator speeds, forces, friction, pressures and stop flags at a state."""
