@@ -39,6 +39,14 @@ def test_compiled_matches_python(joint, fluid, actuated):
         assert b.pressure_a == pytest.approx(a.pressure_a, rel=1e-7, abs=1e-2)
         assert b.pressure_b == pytest.approx(a.pressure_b, rel=1e-7, abs=1e-2)
         hit = hit or bool(np.any(a.at_end_stop))
+        # every output of the state, computed in C or in Python
+        for name in ('qdd', 'rotation', 'omega', 'omega_dot', 'lengths', 'velocities', 'forces',
+                     'friction', 'table_centre'):
+            assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-6, abs=1e-6), name
+        for name in ('theta', 'phi', 'alpha', 'beta', 'spin_rate', 'base_moment_z',
+                     'base_moment_z_total', 'kinetic_energy', 'potential_energy'):
+            assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-6, abs=1e-6), name
+        assert np.array_equal(b.at_end_stop, a.at_end_stop)
     assert hit == actuated          # the last phase drives the actuators into their stops
 
 

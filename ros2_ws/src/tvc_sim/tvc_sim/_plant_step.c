@@ -347,6 +347,74 @@ void tvc_terms(const double *P, const double *q, const double *qd, double *out)
     for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T.u[i][j];
 }
 
+/* PlantModel._outputs + the rest of PlantModel._make_state, at the state S with spool
+ * angles th[2]; out (67 doubles): tvc_terms' 45, then velocities[2], forces[2],
+ * friction[2], p_a[2], p_b[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z
+ * (joint), base moment z (total), kinetic energy, potential energy, spare */
+void tvc_outputs(const double *P, const double *S, const double *th, double *out)
+{
+    Terms T;
+    const double *q = S + S_Q, *qd = S + S_QD;
+    terms(P, q, qd, &T);
+    tvc_terms(P, q, qd, out);
+    double *o = out + 45;
+    double vel[2], F[2], fr[2], pa[2], pbb[2];
+    for (int i = 0; i < 2; ++i) {
+        double v = T.jl[i][0] * qd[0] + T.jl[i][1] * qd[1];
+        vel[i] = v;
+        if (P[P_COMPRESSIBLE] != 0.0) {
+            pa[i] = S[S_P + 2 * i];
+            pbb[i] = S[S_P + 2 * i + 1];
+        } else {
+            double ao, ac, d1, d2, kk = P[P_K];
+            areas(P, th[i], &ao, &ac);
+            chamber(ao, ac, P[P_AE] * v / kk, P[P_PS], P[P_PT], &pa[i], &d1);
+            chamber(ac, ao, -P[P_AC] * v / kk, P[P_PS], P[P_PT], &pbb[i], &d2);
+            if (pa[i] < P[P_PVAP]) pa[i] = P[P_PVAP];
+            if (pbb[i] < P[P_PVAP]) pbb[i] = P[P_PVAP];
+        }
+        F[i] = 0.0; fr[i] = 0.0;
+        o[10 + i] = 0.0;
+        if (P[P_ACTUATED] != 0.0) {
+            double dff, fs, dl, dv;
+            friction(P, v, &fr[i], &dff);
+            stop(P, i, T.len[i], v, &fs, &dl, &dv);
+            F[i] = pa[i] * P[P_AE] - pbb[i] * P[P_AC] - fr[i] + fs;
+            o[10 + i] = (T.len[i] >= P[P_LMAX + i] || T.len[i] <= P[P_LMIN + i]) ? 1.0 : 0.0;
+        }
+        o[0 + i] = vel[i]; o[2 + i] = F[i]; o[4 + i] = fr[i]; o[6 + i] = pa[i]; o[8 + i] = pbb[i];
+    }
+    double g0 = T.bias[0] + T.jl[0][0] * F[0] + T.jl[1][0] * F[1];
+    double g1 = T.bias[1] + T.jl[0][1] * F[0] + T.jl[1][1] * F[1];
+    double det = T.m[0][0] * T.m[1][1] - T.m[0][1] * T.m[1][0];
+    double qdd0 = (T.m[1][1] * g0 - T.m[0][1] * g1) / det;
+    double qdd1 = (T.m[0][0] * g1 - T.m[1][0] * g0) / det;
+    o[12] = qdd0; o[13] = qdd1;
+    double c1 = P[P_C1], i3 = P[P_I3], wd[3], inert[3] = {c1, c1, i3};
+    for (int i = 0; i < 3; ++i) { wd[i] = T.jw[i][0] * qdd0 + T.jw[i][1] * qdd1 + T.jwdqd[i]; o[14 + i] = wd[i]; }
+    double kg = (i3 - c1) * T.w[2];
+    double dh[3] = {c1 * wd[0] + kg * T.w[1], c1 * wd[1] - kg * T.w[0], i3 * wd[2]};
+    double gs[3], mf[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < 3; ++i) gs[i] = T.r[0][i] * P[P_G] + T.r[1][i] * P[P_G + 1] + T.r[2][i] * P[P_G + 2];
+    for (int i = 0; i < 2; ++i) {
+        const double *c = T.c3[i], *u = T.u[i];
+        mf[0] += F[i] * (c[1] * u[2] - c[2] * u[1]);
+        mf[1] += F[i] * (c[2] * u[0] - c[0] * u[2]);
+        mf[2] += F[i] * (c[0] * u[1] - c[1] * u[0]);
+    }
+    double mj[3];
+    double tg[3] = {P[P_MM] * -gs[1], P[P_MM] * gs[0], 0.0};
+    for (int i = 0; i < 3; ++i) {
+        double ms = T.r[0][i] * mf[0] + T.r[1][i] * mf[1] + T.r[2][i] * mf[2];   /* S_T_F m_act */
+        mj[i] = dh[i] - tg[i] - ms;
+    }
+    o[17] = T.r[2][0] * mj[0] + T.r[2][1] * mj[1] + T.r[2][2] * mj[2];
+    o[18] = T.r[2][0] * dh[0] + T.r[2][1] * dh[1] + T.r[2][2] * dh[2];
+    o[19] = 0.5 * (inert[0] * T.w[0] * T.w[0] + inert[1] * T.w[1] * T.w[1] + inert[2] * T.w[2] * T.w[2]);
+    o[20] = -P[P_MM] * (P[P_G] * T.r[0][2] + P[P_G + 1] * T.r[1][2] + P[P_G + 2] * T.r[2][2]);
+    o[21] = 0.0;
+}
+
 /* PlantModel._step, n times */
 void tvc_advance(const double *P, double *S, int n, const double *sizes, const double *th1,
                  const double *th2)

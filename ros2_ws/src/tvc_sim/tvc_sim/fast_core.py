@@ -20,7 +20,10 @@ leakage area, null offset, transition pressure^2, F_C, F_S - F_C, 1/v_S,
 1/v_delta, viscous, actuated, compressible.  State array (``tvc_layout(1)``):
 q[2], qd[2], p[4], previous q[2], qd[2], p[4], previous step, history valid,
 qdd[2].  ``tvc_terms`` fills 45 doubles: M[2x2], bias[2], J_l[2x2], lengths[2],
-F_T_S[3x3], J_w[3x2], J_w_dot q_dot[3], w[3], C3 in F[2x3], axes[2x3] (row-major).
+F_T_S[3x3], J_w[3x2], J_w_dot q_dot[3], w[3], C3 in F[2x3], axes[2x3] (row-major);
+``tvc_outputs`` fills 67: those, then speeds[2], forces[2], friction[2], p_A[2],
+p_B[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z (joint, total),
+kinetic and potential energy, spare.
 """
 
 from __future__ import annotations
@@ -71,6 +74,8 @@ def _build() -> ctypes.CDLL:
     lib.tvc_advance.restype = None
     lib.tvc_terms.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
     lib.tvc_terms.restype = None
+    lib.tvc_outputs.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
+    lib.tvc_outputs.restype = None
     return lib
 
 

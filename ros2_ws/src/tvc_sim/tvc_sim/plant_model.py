@@ -515,6 +515,11 @@ class PlantModel:
         q = np.ascontiguousarray(q, dtype=float)
         qd = np.ascontiguousarray(qd, dtype=float)
         self._lib.tvc_terms(self._params.ctypes.data, q.ctypes.data, qd.ctypes.data, o.ctypes.data)
+        return self._unpack_terms(o)
+
+    @staticmethod
+    def _unpack_terms(o: np.ndarray) -> DynamicsTerms:
+        """DynamicsTerms from the compiled core's flat layout (:mod:`tvc_sim.fast_core`)."""
         act = ActuatorKinematics(o[10:12], o[39:45].reshape(2, 3), o[33:39].reshape(2, 3),
                                  o[6:10].reshape(2, 2))
         return DynamicsTerms(o[0:4].reshape(2, 2), o[4:6], act, o[12:21].reshape(3, 3),
@@ -523,16 +528,30 @@ class PlantModel:
     def _make_state(self) -> PlantState:
         q, qd = self._q.copy(), self._qd.copy()
         dyn = self.dynamics
-        terms = self._terms(q, qd)
-        vel, forces, fric, pa, pb, stop = self._outputs(terms, qd, self._spool)
-        qdd = np.linalg.solve(terms.mass, terms.bias + terms.actuators.jacobian.T @ forces)
-        omega_dot = terms.jw @ qdd + terms.jwd_qd
-        m_joint, m_total = dyn.base_moments(terms, omega_dot, forces)
+        if self._lib is None:
+            terms = dyn.terms(q, qd)
+            vel, forces, fric, pa, pb, stop = self._outputs(terms, qd, self._spool)
+            qdd = np.linalg.solve(terms.mass, terms.bias + terms.actuators.jacobian.T @ forces)
+            omega_dot = terms.jw @ qdd + terms.jwd_qd
+            m_joint, m_total = dyn.base_moments(terms, omega_dot, forces)
+            w = terms.omega
+            ke, pe = 0.5 * float(w @ (dyn.inertia @ w)), dyn.potential_energy_of(terms.rotation)
+        else:
+            st = np.zeros(self._lib.tvc_layout(1))
+            st[0:2], st[2:4], st[4:8] = q, qd, self._p
+            o = np.empty(67)
+            spool = np.ascontiguousarray(self._spool, dtype=float)
+            self._lib.tvc_outputs(self._params.ctypes.data, st.ctypes.data, spool.ctypes.data,
+                                  o.ctypes.data)
+            terms = self._unpack_terms(o)
+            vel, forces, fric, pa, pb = o[45:47], o[47:49], o[49:51], o[51:53], o[53:55]
+            stop = o[55:57] > 0.5
+            qdd, omega_dot = o[57:59], o[59:62]
+            m_joint, m_total, ke, pe = float(o[62]), float(o[63]), float(o[64]), float(o[65])
         rot = terms.rotation
         theta, phi = theta_phi_from_axis(rot[:, 2])
         alpha, beta = ((float(q[0]), float(q[1])) if self._gimbaled
                        else gimbal_angles_from_axis(rot[:, 2]))
-        w = terms.omega
         return PlantState(
             t=self._t, q=q, qd=qd, qdd=qdd, rotation=terms.rotation, omega=terms.omega,
             omega_dot=omega_dot, theta=theta, phi=phi, alpha=alpha, beta=beta,
@@ -540,6 +559,5 @@ class PlantModel:
             velocities=vel, forces=forces, friction=fric, pressure_a=pa, pressure_b=pb,
             supply_pressure=self.valve.supply, spool=self._spool.copy(), at_end_stop=stop,
             base_moment_z=m_joint, base_moment_z_total=m_total,
-            kinetic_energy=0.5 * float(w @ (dyn.inertia @ w)),
-            potential_energy=dyn.potential_energy_of(rot),
+            kinetic_energy=ke, potential_energy=pe,
             table_centre=rot[:, 2] * self.platform.geometry.table_centre_height)
