@@ -8,22 +8,30 @@ oil model, the four chamber pressures.  The actuator rod force is
 with the pressures algebraic in the speed (``fluid='incompressible'``, eq.
 4.3-4.6, :meth:`ValveHydraulics.pressures_and_slopes`) or integrated
 (``fluid='compressible'``, ``p_dot = beta / V (Q - A l_dot)`` with
-``V = dead + hose + swept volume``).  End stops: a one-sided stiff, damped
-contact ``F_stop = -max(0, k (l - l_max) + c l_dot)`` past ``l_max`` (and the
-mirror image below ``l_min``); with the implicit step it stops the table
-within a fraction of a millimetre of the stroke end without any blow-up.
+``V = dead + hose + swept volume`` and the laminar-regularized orifice law
+:meth:`ValveHydraulics.regularized_flow`).  Neither lets a chamber go below the
+oil's vapour pressure (cavitation holds it there).  End stops: a one-sided
+stiff, damped contact ``F_stop = -max(0, k (l - l_max) + c l_dot)`` past
+``l_max`` (and the mirror image below ``l_min``); with the implicit step it
+stops the table within a fraction of a millimetre of the stroke end without
+any blow-up.
 
 Integrator: fixed-step variable-coefficient BDF2 (L-stable, 2nd order; the
-thesis used ode15s, a BDF code, with at most 2 ms steps).  Each step is split
-into an equal number of sub-steps of at most ``max_step``.  The kinematics
-(mass matrix, gravity/Coriolis bias, length Jacobian, lengths, chamber
-volumes) is evaluated once per step at the BDF2 predictor of the new state
-(an O(h^3) displacement from the converged point, so 2nd order is kept); the
-stiff part, the actuator force as a function of speed, length and pressures,
-is solved by Newton's method in the two joint rates (the pressures are
-eliminated per chamber, a Schur complement), which is why the step is both
-stable and cheap.  The first step after :meth:`PlantModel.reset` is a
-backward-Euler step.
+thesis used ode15s, a BDF code, with at most 2 ms steps).  An interval is
+split into equal steps of at most ``max_step``.  The kinematics (mass matrix,
+gravity/Coriolis bias, length Jacobian, lengths, chamber volumes) is
+evaluated once per step at the BDF2 predictor of the new state (an O(h^3)
+displacement from the converged point, so 2nd order is kept); the stiff part,
+the actuator force as a function of speed, length and pressures, is solved by
+Newton's method in the two joint rates, each compressible chamber pressure
+being solved exactly for the current speed inside it (a monotone scalar
+equation, safeguarded Newton), which is why the step is both stable and
+cheap.  When the spool jumps at an interval's start (a new valve command) the
+formula restarts with a graded start (h/4 backward Euler, h/4, h/2, then h).
+
+Speed: the step loop and the state outputs run in a compiled transcription of
+this module (:mod:`tvc_sim.fast_core`, built on first use; the Python code
+here is the reference and the fallback, and a test holds the two together).
 """
 
 from __future__ import annotations
