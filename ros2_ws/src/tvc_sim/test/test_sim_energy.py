@@ -38,14 +38,15 @@ def test_equations_conserve_energy(platform, joint, load):
 
 
 @pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
-def test_plant_integrator_conserves_energy(platform, joint):
-    """PlantModel with actuators disabled, its own BDF2 scheme at the default 2 ms step.
+@pytest.mark.parametrize('max_step,bound', [(2e-3, 5e-5), (2.5e-4, 1e-6)])
+def test_plant_integrator_conserves_energy(platform, joint, max_step, bound):
+    """PlantModel with actuators disabled, its own BDF2 scheme.
 
-    BDF2 damps an oscillation of frequency w by about (w h)^4 / 4 per step,
-    so at 2 ms the relative drift over 10 s is about 3e-5 (it falls as h^2);
-    the equations are checked to 1e-6 above.
+    BDF2 damps an oscillation of frequency w by about (w h)^4 / 4 per step, so
+    the relative drift over 10 s falls as h^2: measured 7.5e-6 (gimbaled) and
+    2.1e-5 (homokinetic) at the default 2 ms, 4e-8 and 2.4e-7 at 0.25 ms.
     """
-    model = PlantModel(platform, joint, 'load1', actuated=False)
+    model = PlantModel(platform, joint, 'load1', max_step=max_step, actuated=False)
     model.reset(model.kinematics.joint.from_theta_phi(START_TILT, START_AZIMUTH), START_RATES)
     e0 = model.state.kinetic_energy + model.state.potential_energy
     worst = 0.0
@@ -53,5 +54,5 @@ def test_plant_integrator_conserves_energy(platform, joint):
         s = model.advance(0.2, lambda t: np.zeros((2, np.size(t))))
         worst = max(worst, abs(s.kinetic_energy + s.potential_energy - e0))
     assert s.t == pytest.approx(10.0)
-    assert worst / abs(e0) <= 1e-4
+    assert worst / abs(e0) <= bound
     assert np.all(s.forces == 0.0) and np.all(s.friction == 0.0)
