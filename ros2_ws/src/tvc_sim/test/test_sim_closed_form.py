@@ -119,7 +119,8 @@ def test_joint_constraint_moment_is_workless(platform, joint):
         t = dyn.terms(q, qd)
         qdd = dyn.acceleration(q, qd, forces)
         wd = t.jw @ qdd + t.jwd_qd
-        m_joint = dyn.inertia @ wd + np.cross(t.omega, dyn.inertia @ t.omega) - _applied_moment(dyn, t, forces)
+        m_joint = (dyn.inertia @ wd + np.cross(t.omega, dyn.inertia @ t.omega)
+                   - _applied_moment(dyn, t, forces))
         assert t.jw.T @ m_joint == pytest.approx([0.0, 0.0], abs=1e-9 * (1 + np.abs(m_joint).max()))
         if joint == 'gimbaled':
             # along the crosshead's z' axis, S_T_R e3 = [0, sin a, cos a] (eq. 3.28)

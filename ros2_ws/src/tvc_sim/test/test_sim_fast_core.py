@@ -61,4 +61,5 @@ def test_compiled_terms_match_the_dynamics(joint):
         for name in ('mass', 'bias', 'rotation', 'jw', 'omega', 'jwd_qd'):
             assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-12, abs=1e-12), name
         for name in ('length', 'axis', 'c3_f', 'jacobian'):
-            assert getattr(b.actuators, name) == pytest.approx(getattr(a.actuators, name), rel=1e-12, abs=1e-12)
+            assert getattr(b.actuators, name) == pytest.approx(getattr(a.actuators, name),
+                                                                rel=1e-12, abs=1e-12)

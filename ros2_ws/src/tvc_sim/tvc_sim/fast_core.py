@@ -36,8 +36,6 @@ import tempfile
 import threading
 from pathlib import Path
 
-import numpy as np
-
 SOURCE = Path(__file__).with_name('_plant_step.c')
 _LOCK = threading.Lock()
 _LIB: ctypes.CDLL | None = None

@@ -126,12 +126,10 @@ class PlantState:
 
 
 class _ActuatorForces:
-    """Rod forces of both actuators at given speeds, lengths and pressures, with slopes."""
+    """Cylinder constants of both actuators: end-stop contact and chamber volumes."""
 
-    def __init__(self, platform: Platform, kinematics, fluid: str, actuated: bool):
+    def __init__(self, platform: Platform, kinematics):
         self.valve = ValveHydraulics(platform)
-        self.fluid = fluid
-        self.actuated = actuated
         h = platform.hydraulics
         self.l_min = [float(x) for x in kinematics.min_length]
         self.l_max = [float(x) for x in kinematics.max_length]
@@ -200,7 +198,7 @@ class PlantModel:
         self._gimbaled = joint == 'gimbaled'
         self.max_step = float(max_step)
         self.actuated = actuated
-        self._act = _ActuatorForces(platform, self.kinematics, fluid, actuated)
+        self._act = _ActuatorForces(platform, self.kinematics)
         self.valve = self._act.valve
         self._lib = None if compiled is False else fast_core.load()
         if compiled and self._lib is None:
@@ -322,7 +320,8 @@ class PlantModel:
         st = np.zeros(self._lib.tvc_layout(1))
         st[0:2], st[2:4], st[4:8] = self._q, self._qd, self._p
         if self._prev is not None:
-            st[8:10], st[10:12], st[12:16], st[16] = self._prev[0], self._prev[1], self._prev[2], self._prev[3]
+            st[8:10], st[10:12], st[12:16] = self._prev[0], self._prev[1], self._prev[2]
+            st[16] = self._prev[3]
             st[17] = 1.0
         st[18:20] = self._qdd
         sizes = np.ascontiguousarray(sizes, dtype=float)
