@@ -353,6 +353,12 @@ class ValveHydraulics:
             Spool angle from the null, rad.
         external_force : float
             Load the rod must hold, N (positive resists extension).
+
+        Returns
+        -------
+        float
+            The speed, clipped to +-(free-flow speed of the full port at the
+            supply pressure plus 1 bar), a bound no actuator reaches.
         """
         vmax = self._speed_bracket()
 
