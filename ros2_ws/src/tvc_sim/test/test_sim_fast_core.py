@@ -1,6 +1,9 @@
 """The compiled step (fast_core) reproduces the Python step of PlantModel."""
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -63,3 +66,24 @@ def test_compiled_terms_match_the_dynamics(joint):
         for name in ('length', 'axis', 'c3_f', 'jacobian'):
             assert getattr(b.actuators, name) == pytest.approx(getattr(a.actuators, name),
                                                                 rel=1e-12, abs=1e-12)
+
+
+def test_falls_back_to_python_without_a_compiler(tmp_path):
+    """No C compiler and no cached library: the model runs on the Python step."""
+    code = ('import numpy as np\n'
+            'from tvc_model.params import load_platform\n'
+            'from tvc_sim.plant_model import PlantModel\n'
+            'm = PlantModel(load_platform(), "gimbaled", "none")\n'
+            'assert not m.compiled\n'
+            's = m.advance(0.02, lambda t: np.full((2, np.size(t)), 0.05))\n'
+            'assert np.all(np.isfinite(s.q))\n'
+            'try:\n'
+            '    PlantModel(load_platform(), "gimbaled", "none", compiled=True)\n'
+            'except RuntimeError:\n'
+            '    print("fallback ok")\n')
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path), CC=str(tmp_path / 'no-such-cc'),
+               TMPDIR=str(tmp_path))
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert 'fallback ok' in out.stdout
