@@ -1,6 +1,10 @@
 """The bridge node against the DAQ emulator over a real pseudo-terminal."""
 
 import math
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -10,10 +14,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
-from tvc_interfaces.msg import ActuatorState, SpoolProfile, ValveCommand
+from tvc_interfaces.msg import ActuatorState, ValveCommand
 from tvc_model.params import load_platform
 from tvc_model.stepper import StepperPlanner
-from tvc_testing.fixtures import spin_until
+from tvc_testing.fixtures import ros_env, spin_until
 
 from tvc_daq_bridge import protocol as p
 from tvc_daq_bridge.emulator import DaqEmulator
@@ -221,3 +225,34 @@ def test_bad_parameters_fail_configuration(node_factory):
         Parameter('calibration.encoder_sign', value=[1, 3])])
     assert bridge.trigger_configure() == TransitionCallbackReturn.FAILURE
     assert 'encoder_sign' in bridge.configure_error
+
+
+def test_entry_point_streams_and_nulls_the_valves_on_sigint(tmp_path, ros_domain):
+    link = str(tmp_path / 'daq')
+    emu = DaqEmulator(PLATFORM, link=link)
+    emu.start()
+    try:
+        proc = subprocess.Popen([sys.executable, '-m', 'tvc_daq_bridge.serial_node', '--ros-args',
+                                 '-p', f'port:={link}'], env=ros_env(ros_domain),
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + 15.0
+        while not emu.received and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=15)
+        assert proc.returncode == 0, out
+        deadline = time.monotonic() + 2.0
+        while len(emu.received) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        frames = [f for _, f in emu.received]
+        assert len(frames) >= 2 and frames[0].null and frames[-1].null   # null on open and on exit
+    finally:
+        emu.stop()
+
+
+def test_entry_point_exits_2_on_bad_parameters(ros_domain):
+    proc = subprocess.run([sys.executable, '-m', 'tvc_daq_bridge.serial_node', '--ros-args',
+                           '-p', 'baud:=5'], env=ros_env(ros_domain), capture_output=True, text=True,
+                          timeout=30)
+    assert proc.returncode == 2 and 'baud' in proc.stderr

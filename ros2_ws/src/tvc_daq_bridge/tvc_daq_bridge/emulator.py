@@ -30,6 +30,7 @@ No ROS import: the emulator is what stands at the other end of the wire.
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import signal
 import sys
@@ -48,7 +49,7 @@ from tvc_sim.spool_schedule import SpoolSchedule
 from . import protocol as p
 from .calibration import FrameCalibrator
 from .stream import StreamDecoder
-from .valve_wire import ProfileError, from_wire, wire_limits
+from .valve_wire import from_wire, wire_limits
 
 #: The DAQ firmware accepts a profile whose start disagrees with the spool's
 #: own state by at most this (steps, steps/s): one step of position (the wire
@@ -168,15 +169,13 @@ class DaqEmulator:
         DAQ clock at the first frame (set near 2^32 to exercise the wrap).
     spool_encoders : bool
         Report the spools' angles on the spool-encoder channels (test-bench DAQ).
-    plant : object, optional
-        Plant model override (``advance(duration, spool)``, ``state``).
     """
 
     def __init__(self, platform: Platform, joint: str = 'gimbaled', load: str = 'none',
-                 fluid: str = 'incompressible', link: str | None = None, seed: int = 0, corrupt_probability: float = 0.0,
-                 drop_probability: float = 0.0, disconnect_after: float | None = None,
-                 reconnect_after: float = 1.0, clock_start_us: int = 0,
-                 spool_encoders: bool = False, plant=None):
+                 fluid: str = 'incompressible', link: str | None = None, seed: int = 0,
+                 corrupt_probability: float = 0.0, drop_probability: float = 0.0,
+                 disconnect_after: float | None = None, reconnect_after: float = 1.0,
+                 clock_start_us: int = 0, spool_encoders: bool = False):
         for name, prob in (('corrupt_probability', corrupt_probability),
                            ('drop_probability', drop_probability)):
             if not 0.0 <= prob <= 1.0:
@@ -188,7 +187,7 @@ class DaqEmulator:
         self.period = platform.daq.period
         self.period_us = round(self.period * 1e6)
         self.joint = joint
-        self.plant = plant if plant is not None else PlantModel(platform, joint, load, fluid)
+        self.plant = PlantModel(platform, joint, load, fluid)
         self.sensors = SensorModel(platform, seed, joint)
         self._spool_counts = FrameCalibrator(platform).spool_counts
         self._spool_encoders = spool_encoders
@@ -206,7 +205,8 @@ class DaqEmulator:
         self._periods_without_command = 0
         self._null = True                   # valves hold the null until the first command
         self._watchdog = False
-        self.received: list[tuple[int, p.ValveFrame]] = []   # (connection, frame), for tests
+        # (connection number, frame) of the last valve frames received, for tests and tools
+        self.received: collections.deque = collections.deque(maxlen=10_000)
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._requests: list[float] = []    # reconnect delays of requested disconnections
@@ -350,7 +350,12 @@ class DaqEmulator:
         self._thread.start()
         return path
 
+    def interrupt(self) -> None:
+        """Make run() return after the current period (thread- and signal-safe)."""
+        self._stop.set()
+
     def stop(self) -> None:
+        """Stop the thread of start(), close the pty and remove the link."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
@@ -441,7 +446,7 @@ def main(args=None) -> int:
         link = f' (link {ns.link})' if ns.link else ''
         print(f'DAQ emulator on {path}{link}', flush=True)
 
-    signal.signal(signal.SIGTERM, lambda *_: emu._stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: emu.interrupt())
     announce(emu.open())
     try:
         emu.run(ns.duration, on_open=announce)

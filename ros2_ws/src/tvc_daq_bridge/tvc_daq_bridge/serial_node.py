@@ -30,6 +30,7 @@ from __future__ import annotations
 import collections
 import itertools
 import math
+import sys
 import threading
 import time
 
@@ -37,6 +38,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
@@ -372,15 +374,20 @@ class SerialBridgeNode(LifecycleNode):
 
 
 def main(args=None) -> int:
-    """Console entry point ``serial``."""
+    """Console entry point ``serial``; exits 2 on bad parameters."""
     rclpy.init(args=args)
-    node = SerialBridgeNode()
+    try:
+        node = SerialBridgeNode()
+    except ParameterException as exc:
+        print(f'serial: bad parameter: {exc}', file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        return 2
     code = 0
     try:
         if node.get_parameter('autostart').value:
             if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 print(f'serial: configuration failed: {getattr(node, "configure_error", "see log")}',
-                      flush=True)
+                      file=sys.stderr, flush=True)
                 code = 2
                 return code
             node.trigger_activate()
@@ -388,7 +395,7 @@ def main(args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node._stop_link()
+        node._stop_link()                     # the null valve command, then close the port
         node.destroy_node()
         rclpy.try_shutdown()
     return code
