@@ -1,0 +1,925 @@
+"""``ros2 run tvc_bringup replay BAG --what estimator|controller``: offline replay evaluation.
+
+The thesis validated its IMU filter on the gimbaled platform against the
+crosshead encoders (sec. 5.4.1, fig. 5.7: alpha mean 0.2 / max 1.3 deg, beta
+mean 0.1 / max 0.6 deg).  This command does that validation offline, from a
+recorded bag, and does the same for the controller:
+
+``estimator``
+    the bag's ``imu/<imu>/data_raw`` samples (header stamps, raw gyro and
+    accelerometer) go through :class:`tvc_estimation.estimator.AttitudeEstimator`
+    in recorded order, exactly as ``EstimatorNode._on_imu`` feeds it, with the
+    node's configuration: the package's ``config/estimator.yaml`` defaults,
+    overlaid by what the bag's ``/parameter_events`` recorded of the run's
+    estimator node, overlaid by the command-line flags.  The replay is compared
+    with (a) the attitude the bag recorded (``attitude``, or the shadow
+    estimator's ``attitude/estimate``): from the same filter the replay
+    reproduces it to the last bit, which proves the offline path and the
+    filter's determinism; and (b) the references the bag holds: the
+    simulator's ground truth (``sim/ground_truth``) and, on the gimbaled
+    platform, the encoders (``gimbal/joint_states`` through
+    :class:`tvc_estimation.encoder_attitude.EncoderAttitude`, as the thesis
+    did): mean and max |error| of alpha, beta, theta, phi in deg over the
+    samples after the replayed filter's rest calibration (phi only where the
+    reference tilt exceeds :data:`PHI_MIN_TILT`: phi is undefined at the
+    vertical).
+``controller``
+    the bag's ``attitude`` and ``attitude/setpoint`` go through the controller
+    core (:func:`tvc_control.controllers.make_controller` and
+    :class:`tvc_control.actuator_targets.ActuatorTargets`) with the gating of
+    ``ControllerNode._on_attitude`` (no setpoint yet, stale inputs,
+    non-finite inputs, attitude source not ready -> null demand), and the
+    output is compared with the recorded ``valves/demand`` at equal stamps.
+    Two passes: in *bag order* the controller uses the latest setpoint the
+    recorder logged before the attitude; in lock-step the recorder and the
+    controller receive the setpoint and the attitude of a period in either
+    order, so a period may differ.  The *resolved* pass explains each such
+    period: it finds the setpoint (or none) with which the controller core
+    reproduces the recorded demand and states it; what stays different has its
+    reason listed (e.g. a status the replay's clock does not give).
+
+Settings come from the command line, else the bag's ``/parameter_events`` (when
+the recorder heard the node declare its parameters), else the packages'
+defaults (``tvc_estimation/config/estimator.yaml``,
+``tvc_control/config/controller.yaml`` over :mod:`tvc_control.controllers`'
+gains); the joint, when none of these gives it, is gimbaled exactly when the
+bag holds ``gimbal/joint_states`` (only the gimbal has encoders, sec. 5.2).
+
+Writes ``replay_<what>.csv`` (one row per sample / period), ``replay_<what>.json``
+(the summary) and a PNG to ``-o DIR``.  Invalid input (not a bag, missing or
+empty topics, bad settings) -> a message on stderr and exit code 2.  No rclpy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import json
+import math
+import sys
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import yaml
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from mcap_ros2._dynamic import generate_dynamic
+from tvc_bags.reader import BagReader
+from tvc_control.actuator_targets import ActuatorTargets
+from tvc_control.controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
+from tvc_estimation.calibration import CalibrationLimits
+from tvc_estimation.defaults import node_defaults
+from tvc_estimation.encoder_attitude import EncoderAttitude
+from tvc_estimation.estimator import IMUS, AttitudeEstimator, EstimatorConfig
+from tvc_estimation.filters import FILTERS
+from tvc_estimation.messages import stamp_seconds
+from tvc_interfaces.msg import Attitude, ValveDemand
+from tvc_model.kinematics import JOINTS, PlatformKinematics
+from tvc_model.params import ParameterError, Platform, load_platform
+
+ANGLES = ('alpha', 'beta', 'theta', 'phi')
+PHI_MIN_TILT = math.radians(1.0)   # phi compared only above this reference tilt (as bench_estimation_sim)
+OUTPUT_TOLERANCE = 1e-9            # units: a replayed demand this close to the recorded one is equal
+LENGTH_TOLERANCE = 1e-12           # m
+# The thesis's validation against the encoders (sec. 5.4.1, fig. 5.7), deg: (mean, max).
+THESIS_ENCODER_ERROR = {'alpha': (0.2, 1.3), 'beta': (0.1, 0.6)}
+# Gains each controller kind reads (ControllerNode's '<kind>.<gain>' parameters).
+GAIN_NAMES = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'), 'model_based': ('kv', 'ki', 'windup_limit')}
+_DEFAULT_GAINS = {'p': P_GAINS, 'pi': PI_GAINS, 'model_based': MODEL_BASED_GAINS}
+# Attitude flags with which the controller holds the valves at the null (ControllerNode).
+NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
+_STAMP_TOLERANCE = 1.0e-6          # s, ControllerNode's margin on the stale limit
+CLOCKS = ('stamp', 'log')
+_FILTER_SOURCES = (Attitude.SOURCE_COMPLEMENTARY, Attitude.SOURCE_ESTIMATOR)
+
+
+class ReplayError(Exception):
+    """Invalid input (not a bag, a missing or empty topic, bad settings): exit code 2."""
+
+
+# --- the bag ----------------------------------------------------------------------------------
+class Bag:
+    """A bag's topics by their relative (contract) names, decoded with the schemas it stores.
+
+    Parameters
+    ----------
+    path : str or Path
+        Bag directory or ``.mcap`` file.
+    namespace : str, optional
+        Topics under ``/<namespace>`` only; any namespace when omitted.
+
+    Raises
+    ------
+    ReplayError
+        When ``path`` is not a readable bag or holds no messages.
+    """
+
+    def __init__(self, path: str | Path, namespace: str | None = None):
+        self.path = Path(path)
+        try:
+            self.reader = BagReader(self.path)
+            self._defs = self.reader.definitions()
+        except Exception as exc:  # noqa: BLE001 - any failure to parse means "not a bag"
+            raise ReplayError(f'{path}: not a readable MCAP bag ({type(exc).__name__}: {exc})') from None
+        if self.reader.message_count == 0:
+            raise ReplayError(f'{path}: the bag holds no messages')
+        self.namespace = namespace
+        self._decoders: dict[str, Callable[[bytes], Any]] = {}
+
+    def find(self, name: str) -> str | None:
+        """The bag topic of relative ``name`` (``attitude`` -> ``/tvc/attitude``), or None."""
+        if self.namespace is not None:
+            ns = self.namespace.strip('/')
+            full = f'/{ns}/{name}' if ns else f'/{name}'
+            return full if full in self.reader.topics else None
+        found = sorted((t for t in self.reader.topics if t == '/' + name or t.endswith('/' + name)),
+                       key=lambda t: (t.count('/'), t))
+        return found[0] if found else None
+
+    def topic(self, name: str) -> str:
+        """Like :meth:`find`, but a missing or empty topic raises ReplayError."""
+        full = self.find(name)
+        where = f' under namespace {self.namespace!r}' if self.namespace is not None else ''
+        if full is None:
+            raise ReplayError(f'{self.path}: no topic {name!r}{where}; the bag has '
+                              f'{", ".join(sorted(self.reader.topics))}')
+        if self.reader.topics[full].message_count == 0:
+            raise ReplayError(f'{self.path}: topic {full} holds no messages')
+        return full
+
+    def read(self, topic: str) -> list[tuple[int, Any]]:
+        """``(log_time ns, decoded message)`` of a bag topic in recorded order."""
+        if topic not in self._decoders:
+            tname = self.reader.topics[topic].type
+            if tname not in self._defs:
+                raise ReplayError(f'{self.path}: no schema for {topic} ({tname})')
+            self._decoders[topic] = generate_dynamic(tname, self._defs[tname][1])[tname]
+        dec = self._decoders[topic]
+        try:
+            return [(m.log_time, dec(m.data)) for m in self.reader.messages(topics=[topic])]
+        except Exception as exc:  # noqa: BLE001 - a malformed message
+            raise ReplayError(f'{self.path}: cannot decode {topic} ({type(exc).__name__}: {exc})') from None
+
+    def merged(self, topics: list[str]) -> list[tuple[str, int, Any]]:
+        """``(topic, log_time, message)`` of several topics in the bag's order (log time, then file order)."""
+        for t in topics:
+            self.read(t)                                   # builds the decoders, validates
+        out = []
+        for m in self.reader.messages(topics=topics):
+            out.append((m.topic, m.log_time, self._decoders[m.topic](m.data)))
+        return out
+
+    def node_parameters(self, node: str) -> dict[str, Any]:
+        """Parameters a node declared or set, as ``/parameter_events`` recorded them ({} if none).
+
+        ``node`` is the node's name (``estimator``); under a namespace, ``/<ns>/estimator``.
+        """
+        topic = '/parameter_events' if '/parameter_events' in self.reader.topics else None
+        if topic is None or self.reader.topics[topic].message_count == 0:
+            return {}
+        ns = (self.namespace or '').strip('/')
+        values: dict[str, Any] = {}
+        for _, ev in self.read(topic):
+            match = ev.node == f'/{ns}/{node}' if self.namespace is not None and ns else \
+                ev.node == f'/{node}' or ev.node.endswith(f'/{node}')
+            if match:
+                for p in list(ev.new_parameters) + list(ev.changed_parameters):
+                    values[p.name] = parameter_value(p.value)
+        return values
+
+
+def parameter_value(v: Any) -> Any:
+    """The Python value of an ``rcl_interfaces/ParameterValue`` (None when unset)."""
+    getters = {1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
+               5: 'byte_array_value', 6: 'bool_array_value', 7: 'integer_array_value',
+               8: 'double_array_value', 9: 'string_array_value'}
+    name = getters.get(v.type)
+    if name is None:
+        return None
+    value = getattr(v, name)
+    return list(value) if v.type >= 5 else value
+
+
+def stamp_ns(header: Any) -> int:
+    """``header.stamp`` in integer nanoseconds (exact matching key)."""
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def _settings(cli: dict[str, Any], recorded: dict[str, Any], defaults: dict[str, Any]) -> tuple[dict, dict]:
+    """Values and their origins: the command line, else the bag, else the package default."""
+    values, origin = {}, {}
+    for name in defaults:
+        for source, table in (('command line', cli), ('bag', recorded), ('default', defaults)):
+            if table.get(name) is not None:
+                values[name], origin[name] = table[name], source
+                break
+    return values, origin
+
+
+def _infer_joint(bag: Bag) -> str:
+    """Gimbaled exactly when the bag has encoder angles (only the gimbal has encoders, sec. 5.2)."""
+    return 'gimbaled' if bag.find('gimbal/joint_states') is not None else 'homokinetic'
+
+
+def _stats(err: np.ndarray) -> dict[str, float]:
+    e = np.abs(np.asarray(err, dtype=float))
+    if e.size == 0:
+        return {'mean': float('nan'), 'max': float('nan'), 'samples': 0}
+    return {'mean': float(np.mean(e)), 'max': float(np.max(e)), 'samples': int(e.size)}
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angle differences into [-pi, pi), rad (phi is an azimuth)."""
+    return np.remainder(np.asarray(angle) + math.pi, 2.0 * math.pi) - math.pi
+
+
+# --- estimator -----------------------------------------------------------------------------------
+def estimator_config(params: dict[str, Any]) -> EstimatorConfig:
+    """:class:`EstimatorConfig` of the estimator node's parameters (``calibration_<x>`` -> limits)."""
+    names = {f.name for f in fields(EstimatorConfig)} - {'calibration'}
+    limits = CalibrationLimits(**{f.name: params[f'calibration_{f.name}'] for f in fields(CalibrationLimits)})
+    return EstimatorConfig(**{n: params[n] for n in names}, calibration=limits)
+
+
+@dataclass
+class Series4:
+    """Angles (alpha, beta, theta, phi) at integer-ns stamps."""
+
+    stamps: np.ndarray                      # int64 ns
+    angles: np.ndarray                      # (n, 4) rad
+    status: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+
+    def at(self, stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Indices into ``stamps`` and into this series of the equal stamps."""
+        _, i, j = np.intersect1d(stamps, self.stamps, return_indices=True)
+        return i, j
+
+
+def _attitude_series(msgs: list[tuple[int, Any]], get=lambda m: m) -> Series4:
+    stamps = np.array([stamp_ns(m.header) for _, m in msgs], dtype=np.int64)
+    ang = np.array([[getattr(get(m), a) for a in ANGLES] for _, m in msgs], dtype=float).reshape(-1, 4)
+    status = np.array([int(getattr(get(m), 'status', 0)) for _, m in msgs], dtype=int)
+    return Series4(stamps, ang, status)
+
+
+def _encoder_series(msgs: list[tuple[int, Any]]) -> Series4:
+    """The encoders' (alpha, beta) through the encoder attitude (theta, phi of the gimbal, eq. 3.1-3.2)."""
+    enc = EncoderAttitude()
+    stamps, ang = [], []
+    for _, m in msgs:
+        pos = dict(zip(m.name, m.position))
+        if 'gimbal_alpha_joint' not in pos or 'gimbal_beta_joint' not in pos:
+            continue
+        e = enc.update(stamp_seconds(m.header), pos['gimbal_alpha_joint'], pos['gimbal_beta_joint'])
+        if e is not None:
+            stamps.append(stamp_ns(m.header))
+            ang.append([e.alpha, e.beta, e.theta, e.phi])
+    return Series4(np.array(stamps, dtype=np.int64), np.array(ang, dtype=float).reshape(-1, 4))
+
+
+def angle_errors(est: np.ndarray, ref: np.ndarray) -> dict[str, dict[str, float]]:
+    """Mean and max |est - ref| per angle, deg (phi wrapped, only where the reference tilt > PHI_MIN_TILT)."""
+    d = est - ref
+    d[:, 3] = wrap(d[:, 3])
+    out = {}
+    for i, name in enumerate(ANGLES):
+        sel = ref[:, 2] > PHI_MIN_TILT if name == 'phi' else slice(None)
+        out[name] = _stats(np.degrees(d[sel, i]))
+    return out
+
+
+def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = None, imu: str | None = None,
+                     attitude_topic: str | None = None, platform: Platform | None = None) -> dict:
+    """Replay the bag's IMU samples through the estimator core; compare with the bag.
+
+    Parameters
+    ----------
+    bag : Bag
+    filter, joint, imu : str, optional
+        Override the run's settings (else the bag's /parameter_events, else the
+        package config; joint inferred from the bag's topics last).
+    attitude_topic : str, optional
+        Relative topic of the recorded estimate; default: ``attitude`` when it came
+        from a filter, else ``attitude/estimate`` (the shadow estimator) when present.
+    platform : Platform, optional
+        Default :func:`tvc_model.params.load_platform`.
+
+    Returns
+    -------
+    dict
+        JSON-ready summary, plus ``_rows`` (per-sample arrays for the CSV and figure).
+    """
+    defaults = node_defaults('estimator', 'estimator')
+    recorded = bag.node_parameters('estimator')
+    values, origin = _settings({'filter': filter, 'joint': joint, 'imu': imu}, recorded, defaults)
+    if 'joint' not in recorded and joint is None:
+        values['joint'], origin['joint'] = _infer_joint(bag), 'inferred from the bag topics'
+    try:
+        config = estimator_config(values)
+        estimator = AttitudeEstimator(platform or load_platform(), config)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ReplayError(f'estimator settings: {exc}') from None
+    imu_topic = bag.topic(f'imu/{config.imu}/data_raw')
+
+    # What the node does per message (EstimatorNode._on_imu), in recorded order.
+    stamps, angles, status = [], [], []
+    for _, msg in bag.read(imu_topic):
+        gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
+        accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z])
+        est = estimator.update(stamp_seconds(msg.header), gyro, accel)
+        if est is not None:
+            stamps.append(stamp_ns(msg.header))
+            angles.append([est.alpha, est.beta, est.theta, est.phi])
+            status.append(est.status)
+    if not stamps:
+        raise ReplayError(f'{imu_topic}: no valid IMU sample to replay')
+    replay = Series4(np.array(stamps, dtype=np.int64), np.array(angles, dtype=float), np.array(status))
+    t0 = int(replay.stamps[0])
+    result: dict[str, Any] = {
+        'what': 'estimator', 'bag': str(bag.path), 'imu_topic': imu_topic,
+        'settings': {k: values[k] for k in ('filter', 'joint', 'imu')},
+        'settings_origin': {k: origin[k] for k in ('filter', 'joint', 'imu')},
+        'samples': int(len(replay.stamps)), 'counters': vars(estimator.counters).copy(),
+        'calibrated': bool(estimator.calibrated),
+        'gyro_bias_rad_s': estimator.gyro_bias.tolist(), 'accel_bias_m_s2': estimator.accel_bias.tolist()}
+    rows = {'stamp_ns': replay.stamps, 'replay': replay}
+
+    # (a) the recorded estimate
+    recorded_topic = _recorded_attitude_topic(bag, attitude_topic)
+    if recorded_topic is not None:
+        msgs = bag.read(recorded_topic)
+        rec = _attitude_series(msgs)
+        sources = sorted({int(m.source) for _, m in msgs})
+        i, j = rec.at(replay.stamps)
+        diff = np.abs(replay.angles[i] - rec.angles[j])
+        diff[:, 3] = np.abs(wrap(replay.angles[i, 3] - rec.angles[j, 3]))
+        same_filter = all(s in _FILTER_SOURCES for s in sources)
+        result['recorded'] = {
+            'topic': recorded_topic, 'sources': sources, 'from_a_filter': same_filter,
+            'messages': int(len(rec.stamps)), 'matched': int(len(i)),
+            'only_in_replay': int(len(replay.stamps) - len(i)), 'only_in_bag': int(len(rec.stamps) - len(j)),
+            'max_abs_diff_rad': {a: float(diff[:, k].max()) if len(i) else float('nan')
+                                 for k, a in enumerate(ANGLES)},
+            'status_differs': int(np.sum(replay.status[i] != rec.status[j])),
+            'first_difference_s': _first_difference(replay.stamps[i], diff, t0)}
+        r = result['recorded']
+        r['reproduced'] = bool(len(i) == len(rec.stamps) == len(replay.stamps) and r['status_differs'] == 0
+                               and max(r['max_abs_diff_rad'].values()) <= 1e-12)
+        if len(rec.stamps) > len(j) or not same_filter:
+            r['note'] = ('the recorded attitude is not an IMU filter\'s (source '
+                         f'{sources}): not a determinism check') if not same_filter else \
+                ('the bag has estimates without an IMU sample: the recorder missed samples the '
+                 'estimator received (sensor-data QoS is best effort)')
+        rows['recorded'] = (rec, i, j)
+
+    # (b) references: ground truth and, on the gimbal, the encoders
+    calibrated = (replay.status & Attitude.STATUS_CALIBRATED) != 0
+    result['window_start_s'] = float((replay.stamps[calibrated][0] - t0) * 1e-9) if calibrated.any() else None
+    result['errors'] = {}
+    refs = {}
+    gt = bag.find('sim/ground_truth')
+    if gt is not None and bag.reader.topics[gt].message_count:
+        refs['ground_truth'] = (gt, _attitude_series(bag.read(gt), get=lambda m: m.attitude))
+    js = bag.find('gimbal/joint_states')
+    if js is not None and bag.reader.topics[js].message_count:
+        refs['encoders'] = (js, _encoder_series(bag.read(js)))
+    for name, (topic, ref) in refs.items():
+        i, j = ref.at(replay.stamps)
+        keep = calibrated[i]
+        result['errors'][name] = {'topic': topic, 'samples': int(np.sum(keep)),
+                                  **angle_errors(replay.angles[i[keep]], ref.angles[j[keep]])}
+        rows[name] = (ref, i, j)
+    result['_rows'] = rows
+    return result
+
+
+def _recorded_attitude_topic(bag: Bag, requested: str | None) -> str | None:
+    if requested is not None:
+        return bag.topic(requested)
+    candidates = [t for t in (bag.find('attitude'), bag.find('attitude/estimate'))
+                  if t is not None and bag.reader.topics[t].message_count]
+    for t in candidates:
+        if all(int(m.source) in _FILTER_SOURCES for _, m in bag.read(t)[:1]):
+            return t
+    return candidates[0] if candidates else None
+
+
+def _first_difference(stamps: np.ndarray, diff: np.ndarray, t0: int) -> float | None:
+    bad = np.flatnonzero(np.any(diff > 1e-12, axis=1))
+    return float((stamps[bad[0]] - t0) * 1e-9) if len(bad) else None
+
+
+# --- controller -----------------------------------------------------------------------------------
+def controller_defaults(platform: Platform) -> dict[str, Any]:
+    """The controller node's parameters: its declared defaults overlaid by tvc_control's config/controller.yaml."""
+    values: dict[str, Any] = {'controller': 'p', 'joint': 'gimbaled', 'load': 'load1', 'stale_periods': 5,
+                              'output_limit': platform.valve.output_full_scale, 'rate': platform.daq.rate}
+    for kind, gains in _DEFAULT_GAINS.items():
+        values.update({f'{kind}.{g}': v for g, v in gains.items()})
+        if 'windup_limit' in GAIN_NAMES[kind]:
+            values[f'{kind}.windup_limit'] = platform.valve.output_full_scale
+    try:
+        path = Path(get_package_share_directory('tvc_control')) / 'config' / 'controller.yaml'
+        data = yaml.safe_load(path.read_text())
+    except (PackageNotFoundError, OSError, yaml.YAMLError):
+        return values
+    for section in (data or {}).values():
+        params = (section or {}).get('ros__parameters', {})
+        values.update(_flatten(params))
+    return values
+
+
+def _flatten(d: dict, prefix: str = '') -> dict[str, Any]:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f'{prefix}{k}.'))
+        else:
+            out[f'{prefix}{k}'] = v
+    return out
+
+
+@dataclass
+class Demand:
+    """What the controller publishes for one attitude."""
+
+    status: int
+    reason: str
+    output: np.ndarray
+    desired: np.ndarray
+    actual: np.ndarray
+
+
+class ControllerReplica:
+    """The per-attitude logic of ``ControllerNode._on_setpoint/_on_attitude`` around the controller core.
+
+    Parameters
+    ----------
+    controller
+        From :func:`make_controller`.
+    targets : ActuatorTargets
+    period : float
+        Control period, s (1 / rate).
+    stale_periods : int
+    """
+
+    def __init__(self, controller, targets: ActuatorTargets, period: float, stale_periods: int):
+        self.controller, self.targets = controller, targets
+        self.period, self.limit = period, stale_periods * period
+        self.setpoint = None
+        self.setpoint_invalid = ''
+        self.last_attitude: float | None = None
+        self.last_actual = targets.kinematics.neutral_length.copy()
+        self.reset_pending = False
+
+    def snapshot(self) -> tuple:
+        integral = getattr(self.controller, 'integral', None)
+        return (self.setpoint, self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
+                self.reset_pending, None if integral is None else integral.copy())
+
+    def restore(self, s: tuple) -> None:
+        self.setpoint, self.setpoint_invalid, self.last_attitude, self.last_actual, self.reset_pending = s[:5]
+        if s[5] is not None:
+            self.controller.integral = s[5].copy()
+
+    def on_setpoint(self, msg) -> None:
+        values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
+        if not all(math.isfinite(v) for v in values):
+            self.setpoint_invalid = f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
+            return
+        self.setpoint, self.setpoint_invalid = msg, ''
+
+    def on_attitude(self, msg, now: float | None) -> Demand:
+        """The demand for one attitude; ``now`` is the node clock, s (the bag's log time)."""
+        stamp = stamp_seconds(msg.header)
+        values = (msg.theta, msg.phi, msg.alpha, msg.beta)
+        if not all(math.isfinite(v) for v in values):
+            return self._null(ValveDemand.STATUS_INVALID_INPUT,
+                              f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}')
+        q = self.targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
+        actual = self.last_actual = self.targets.actual_lengths(q)
+        sp = self.setpoint
+        desired = (self.targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
+                   if sp is not None and not self.setpoint_invalid else None)
+        dt = stamp - self.last_attitude if self.last_attitude is not None else self.period
+        self.last_attitude = stamp
+        status, why = ValveDemand.STATUS_OK, ''
+        if self.setpoint_invalid:
+            status, why = ValveDemand.STATUS_INVALID_INPUT, self.setpoint_invalid
+        elif sp is None:
+            status, why = ValveDemand.STATUS_NOT_READY, 'no setpoint received yet'
+        elif now is not None and now - stamp > self.limit + _STAMP_TOLERANCE:
+            status, why = ValveDemand.STATUS_STALE_FEEDBACK, f'attitude is {now - stamp:.3f} s old'
+        elif now is not None and now - stamp_seconds(sp.header) > self.limit + _STAMP_TOLERANCE:
+            status, why = ValveDemand.STATUS_STALE_SETPOINT, \
+                f'setpoint is {now - stamp_seconds(sp.header):.3f} s old'
+        elif msg.status & NOT_USABLE:
+            status, why = ValveDemand.STATUS_NOT_READY, f'attitude source not ready (status 0x{msg.status:x})'
+        if status != ValveDemand.STATUS_OK:
+            return self._null(status, why, desired, actual)
+        if self.reset_pending:
+            self.controller.reset()
+            self.reset_pending = False
+        if not 0.0 < dt <= self.limit + _STAMP_TOLERANCE:
+            dt = self.period
+        output = self.controller.update(desired.lengths - actual, dt, desired)
+        return Demand(ValveDemand.STATUS_OK, '', np.asarray(output, dtype=float), desired.lengths, actual)
+
+    def _null(self, status, why, desired=None, actual=None) -> Demand:
+        self.reset_pending = True
+        actual = self.last_actual if actual is None else actual
+        return Demand(status, why, np.zeros(2), actual if desired is None else desired.lengths, actual)
+
+
+def _matches(d: Demand, rec) -> bool:
+    return (d.status == rec.status
+            and np.all(np.abs(d.output - np.asarray(rec.output)) <= OUTPUT_TOLERANCE)
+            and np.all(np.abs(d.desired - np.asarray(rec.length_desired)) <= LENGTH_TOLERANCE))
+
+
+def replay_controller(bag: Bag, controller: str | None = None, joint: str | None = None,
+                      load: str | None = None, gains: dict[str, float] | None = None,
+                      output_limit: float | None = None, stale_periods: int | None = None,
+                      attitude_topic: str | None = None, clock: str = 'stamp',
+                      platform: Platform | None = None) -> dict:
+    """Replay the bag's attitude and setpoints through the controller core; compare with valves/demand.
+
+    Parameters
+    ----------
+    bag : Bag
+    controller, joint, load : str, optional
+        Override the run's settings (else the bag's /parameter_events, else the
+        package defaults; joint inferred from the bag's topics last).
+    gains : dict, optional
+        ``kp``, ``ki``, ``kv``, ``windup_limit`` of the chosen kind.
+    output_limit : float, optional
+        Units.
+    stale_periods : int, optional
+    attitude_topic : str, optional
+        Relative topic the controller subscribed (default ``attitude``).
+    clock : str
+        The node clock at each attitude, for the stale checks: ``stamp`` (the
+        attitude's stamp: in lock-step the plant publishes the clock of period k+1
+        only after command k, so the controller handles set k at t_k) or ``log``
+        (the bag's log time: the recorder's receive time, which lags when the
+        recorder falls behind).
+    platform : Platform, optional
+
+    Returns
+    -------
+    dict
+        JSON-ready summary, plus ``_rows`` for the CSV and figure.
+    """
+    platform = platform or load_platform()
+    defaults = controller_defaults(platform)
+    recorded = bag.node_parameters('controller')
+    cli = {'controller': controller, 'joint': joint, 'load': load, 'output_limit': output_limit,
+           'stale_periods': stale_periods}
+    kind = controller or recorded.get('controller') or defaults['controller']
+    if clock not in CLOCKS:
+        raise ReplayError(f'clock {clock!r}: expected one of {list(CLOCKS)}')
+    if kind not in KINDS:
+        raise ReplayError(f'controller {kind!r} unknown; expected one of {list(KINDS)}')
+    unknown = sorted(set(gains or {}) - set(GAIN_NAMES[kind]))
+    if unknown:
+        raise ReplayError(f'the {kind} controller has no gain {unknown[0]!r} (it has {list(GAIN_NAMES[kind])})')
+    cli.update({f'{kind}.{g}': v for g, v in (gains or {}).items()})
+    values, origin = _settings(cli, recorded, defaults)
+    if 'joint' not in recorded and joint is None:
+        values['joint'], origin['joint'] = _infer_joint(bag), 'inferred from the bag topics'
+    if values['joint'] not in JOINTS:
+        raise ReplayError(f'joint {values["joint"]!r}: expected one of {list(JOINTS)}')
+    gain_values = {g: values[f'{kind}.{g}'] for g in GAIN_NAMES[kind]}
+    try:
+        platform.load(values['load'])
+        core = make_controller(kind, output_limit=values['output_limit'], platform=platform,
+                               joint=values['joint'], load=values['load'], **gain_values)
+    except (ValueError, ParameterError) as exc:
+        raise ReplayError(f'controller settings: {exc}') from None
+    targets = ActuatorTargets(PlatformKinematics(platform, values['joint']))
+    period = 1.0 / values['rate']
+    att_topic = bag.topic(attitude_topic or 'attitude')
+    sp_topic = bag.topic('attitude/setpoint')
+    dem_topic = bag.topic('valves/demand')
+
+    recorded_demands: dict[int, Any] = {}
+    watchdog = 0
+    for _, d in bag.read(dem_topic):
+        key = stamp_ns(d.header)
+        if key in recorded_demands:     # a second demand at one stamp: the node's watchdog null
+            watchdog += 1
+            if recorded_demands[key].status == ValveDemand.STATUS_STALE_FEEDBACK:
+                recorded_demands[key] = d
+            continue
+        recorded_demands[key] = d
+    events = bag.merged([att_topic, sp_topic])
+    setpoints = [m for t, _, m in events if t == sp_topic]
+
+    naive = ControllerReplica(core, targets, period, values['stale_periods'])
+    resolved = ControllerReplica(copy.deepcopy(core), targets, period, values['stale_periods'])
+    rows = []
+    explained, unexplained = [], []
+    unmatched = 0
+    t0 = None
+    for topic, log_time, msg in events:
+        if topic == sp_topic:
+            naive.on_setpoint(msg)
+            resolved.on_setpoint(msg)
+            continue
+        key = stamp_ns(msg.header)
+        t0 = key if t0 is None else t0
+        if clock == 'stamp':        # lock-step: set k is handled at sim time t_k, its stamp
+            now = stamp_seconds(msg.header)
+        else:                       # the recorder's receive time (None before the first /clock)
+            now = log_time * 1e-9 if log_time else None
+        bag_order_setpoint = _setpoint_stamp(naive.setpoint)
+        a = naive.on_attitude(msg, now)
+        rec = recorded_demands.get(key)
+        if rec is None:
+            resolved.on_attitude(msg, now)
+            unmatched += 1
+            continue
+        b, used, why = _resolve(resolved, msg, now, rec, setpoints)
+        t = (key - t0) * 1e-9
+        entry = {'t_s': round(t, 6), 'stamp_ns': key,
+                 'max_abs_diff': float(np.max(np.abs(a.output - np.asarray(rec.output, dtype=float))))}
+        if why is not None:
+            unexplained.append({**entry, 'reason': why})
+        elif not _matches(a, rec):
+            explained.append({**entry, 'reason': f'the controller used the setpoint stamped {used}; the bag '
+                                                 f'logs {bag_order_setpoint} before this attitude '
+                                                 '(setpoint arrival order)'})
+        rows.append((t, key, a, b, rec))
+    if not rows:
+        raise ReplayError(f'{dem_topic}: no demand has the stamp of an attitude on {att_topic}')
+
+    out_a = np.array([r[2].output for r in rows])
+    out_b = np.array([r[3].output for r in rows])
+    out_rec = np.array([list(r[4].output) for r in rows], dtype=float)
+    result = {
+        'what': 'controller', 'bag': str(bag.path), 'topics': {'attitude': att_topic, 'setpoint': sp_topic,
+                                                               'demand': dem_topic},
+        'settings': {'controller': kind, 'joint': values['joint'], 'load': values['load'],
+                     'gains': gain_values, 'output_limit': values['output_limit'],
+                     'stale_periods': values['stale_periods'], 'period_s': period, 'clock': clock},
+        'settings_origin': {k: origin[k] for k in ('controller', 'joint', 'load', 'output_limit',
+                                                    'stale_periods')},
+        'periods': len(rows), 'recorded_demands': len(recorded_demands) + watchdog,
+        'watchdog_demands': watchdog, 'attitudes_without_demand': unmatched,
+        'bag_order': {'max_abs_output_diff': np.max(np.abs(out_a - out_rec), axis=0).tolist(),
+                      'periods_differing': int(sum(not _matches(r[2], r[4]) for r in rows)),
+                      'status_differs': int(sum(r[2].status != r[4].status for r in rows))},
+        'resolved': {'max_abs_output_diff': np.max(np.abs(out_b - out_rec), axis=0).tolist(),
+                     'periods_differing': int(sum(not _matches(r[3], r[4]) for r in rows)),
+                     'explained_by_setpoint_order': len(explained), 'unexplained': len(unexplained)},
+        'differences': explained + unexplained}
+    result['_rows'] = rows
+    return result
+
+
+def _setpoint_stamp(sp) -> str:
+    return 'none' if sp is None else f'{stamp_seconds(sp.header):.6f} s'
+
+
+def _resolve(replica: ControllerReplica, msg, now, rec, setpoints: list) -> tuple[Demand, str, str | None]:
+    """Demand of ``replica`` with the setpoint that reproduces ``rec``.
+
+    Tries the replica's own (bag-order) setpoint first, then every setpoint recorded
+    within the stale limit before the attitude's stamp (latest first), then none.
+    Returns the demand, the stamp of the setpoint used, and None when the
+    recorded demand was reproduced, else why not (the bag-order result is kept).
+    """
+    state = replica.snapshot()
+    first = replica.on_attitude(msg, now)
+    if _matches(first, rec):
+        return first, _setpoint_stamp(replica.setpoint), None
+    first_state = replica.snapshot()
+    stamp = stamp_seconds(msg.header)
+    window = [sp for sp in setpoints
+              if stamp - replica.limit - _STAMP_TOLERANCE <= stamp_seconds(sp.header) <= stamp + _STAMP_TOLERANCE]
+    for sp in sorted(window, key=stamp_seconds_key, reverse=True) + [None]:
+        replica.restore(state)
+        replica.setpoint, replica.setpoint_invalid = sp, ''
+        trial = replica.on_attitude(msg, now)
+        if _matches(trial, rec):
+            return trial, _setpoint_stamp(sp), None
+    replica.restore(first_state)
+    why = (f'recorded status {rec.status} ({rec.reason or "ok"}), replay {first.status} ({first.reason or "ok"})'
+           if first.status != rec.status else
+           'no recorded setpoint reproduces the recorded desired lengths and output')
+    return first, _setpoint_stamp(state[0]), why
+
+
+def stamp_seconds_key(sp) -> float:
+    return stamp_seconds(sp.header)
+
+
+# --- outputs --------------------------------------------------------------------------------------
+def write_estimator_outputs(result: dict, out: Path) -> list[Path]:
+    """CSV (per sample), JSON (summary) and the alpha/beta figure (thesis fig. 5.7)."""
+    rows = result['_rows']
+    replay: Series4 = rows['replay']
+    t0 = int(replay.stamps[0])
+    t = (replay.stamps - t0) * 1e-9
+    columns = {'t_s': t, 'stamp_ns': replay.stamps, 'status': replay.status}
+    columns.update({f'replay_{a}_rad': replay.angles[:, k] for k, a in enumerate(ANGLES)})
+    for name in ('recorded', 'ground_truth', 'encoders'):
+        if name not in rows:
+            continue
+        ref, i, j = rows[name]
+        for k, a in enumerate(ANGLES):
+            col = np.full(len(t), np.nan)
+            col[i] = ref.angles[j, k]
+            columns[f'{name}_{a}_rad'] = col
+    paths = [_write_csv(out / 'replay_estimator.csv', columns), out / 'replay_estimator.json',
+             out / 'replay_estimator_alpha_beta.png']
+    _write_json(paths[1], result)
+    _figure_estimator(result, columns, paths[2])
+    return paths
+
+
+def write_controller_outputs(result: dict, out: Path) -> list[Path]:
+    """CSV (per period), JSON (summary) and the output figure (recorded vs replayed, per valve)."""
+    rows = result['_rows']
+    columns: dict[str, Any] = {'t_s': np.array([r[0] for r in rows]), 'stamp_ns': np.array([r[1] for r in rows])}
+    for i in range(2):
+        columns[f'recorded_output_{i + 1}'] = np.array([r[4].output[i] for r in rows], dtype=float)
+        columns[f'replay_output_{i + 1}'] = np.array([r[2].output[i] for r in rows])
+        columns[f'resolved_output_{i + 1}'] = np.array([r[3].output[i] for r in rows])
+    columns['recorded_status'] = np.array([r[4].status for r in rows])
+    columns['replay_status'] = np.array([r[2].status for r in rows])
+    paths = [_write_csv(out / 'replay_controller.csv', columns), out / 'replay_controller.json',
+             out / 'replay_controller_output.png']
+    _write_json(paths[1], result)
+    _figure_controller(columns, paths[2])
+    return paths
+
+
+def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open('w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        for row in zip(*columns.values()):
+            w.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else int(v) for v in row])
+    return path
+
+
+def _write_json(path: Path, result: dict) -> None:
+    path.write_text(json.dumps({k: v for k, v in result.items() if not k.startswith('_')}, indent=2) + '\n')
+
+
+def _figure_estimator(result: dict, c: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    labels = {'encoders': 'Encoders', 'ground_truth': 'Sim (ground truth)', 'recorded': 'Recorded estimate'}
+    for ax, a in zip(axs, ('alpha', 'beta')):
+        for name, style in (('encoders', '-'), ('ground_truth', '-'), ('recorded', ':')):
+            if f'{name}_{a}_rad' in c:
+                ax.plot(c['t_s'], np.degrees(c[f'{name}_{a}_rad']), style, label=labels[name])
+        ax.plot(c['t_s'], np.degrees(c[f'replay_{a}_rad']), '--', label=f'Replay ({result["settings"]["filter"]})')
+        ax.set_ylabel(f'{a} [deg]')
+        ax.grid(True)
+        ax.legend(loc='best', fontsize=8)
+    axs[0].set_title(f'Estimator replay vs reference (thesis fig. 5.7), IMU {result["settings"]["imu"]}')
+    axs[-1].set_xlabel('time [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _figure_controller(c: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    for i, ax in enumerate(axs):
+        ax.plot(c['t_s'], c[f'recorded_output_{i + 1}'], label='Recorded')
+        ax.plot(c['t_s'], c[f'replay_output_{i + 1}'], '--', label='Replay (bag order)')
+        ax.plot(c['t_s'], c[f'replay_output_{i + 1}'] - c[f'recorded_output_{i + 1}'], ':',
+                label='Replay - recorded')
+        ax.set_ylabel(f'HA{i + 1} output [units]')
+        ax.grid(True)
+        ax.legend(loc='best', fontsize=8)
+    axs[0].set_title('Controller replay vs recorded valves/demand')
+    axs[-1].set_xlabel('time [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def format_estimator(r: dict) -> str:
+    """The estimator summary as text."""
+    s = r['settings']
+    lines = [f'estimator replay of {r["bag"]}: {s["filter"]} filter, {s["joint"]} joint, IMU {s["imu"]} '
+             f'({r["imu_topic"]}, {r["samples"]} samples; settings from '
+             f'{", ".join(f"{k}: {v}" for k, v in r["settings_origin"].items())})']
+    if not r['calibrated']:
+        lines.append('  the replayed filter never calibrated (no rest window): no error figures')
+    rec = r.get('recorded')
+    if rec:
+        d = rec['max_abs_diff_rad']
+        lines.append(f'replay vs recorded {rec["topic"]}: {rec["matched"]} of {rec["messages"]} samples matched '
+                     f'({rec["only_in_replay"]} only in the replay, {rec["only_in_bag"]} only in the bag); '
+                     f'max |diff| ' + ', '.join(f'{a} {d[a]:.3g}' for a in ANGLES) +
+                     f' rad; status differs {rec["status_differs"]}; '
+                     f'{"REPRODUCED" if rec["reproduced"] else "not reproduced"}')
+        if 'note' in rec:
+            lines.append(f'  note: {rec["note"]}')
+    for name, e in r['errors'].items():
+        lines.append(f'error vs {name.replace("_", " ")} ({e["topic"]}), {e["samples"]} samples from '
+                     f't = {r["window_start_s"]:.2f} s (after calibration):')
+        lines.append(f'  {"angle":6s} {"mean [deg]":>11s} {"max [deg]":>10s}' +
+                     ('   thesis vs encoders mean / max' if name == 'encoders' else ''))
+        for a in ANGLES:
+            th = THESIS_ENCODER_ERROR.get(a) if name == 'encoders' else None
+            lines.append(f'  {a:6s} {e[a]["mean"]:11.3f} {e[a]["max"]:10.3f}' +
+                         (f'   {th[0]:.1f} / {th[1]:.1f}' if th else ''))
+    return '\n'.join(lines)
+
+
+def format_controller(r: dict) -> str:
+    """The controller summary as text."""
+    s = r['settings']
+    a, b = r['bag_order'], r['resolved']
+    lines = [f'controller replay of {r["bag"]}: {s["controller"]} controller {s["gains"]}, {s["joint"]} joint, '
+             f'load {s["load"]} (settings from '
+             f'{", ".join(f"{k}: {v}" for k, v in r["settings_origin"].items())})',
+             f'{r["periods"]} periods compared with {r["topics"]["demand"]} '
+             f'({r["watchdog_demands"]} watchdog demands, {r["attitudes_without_demand"]} attitudes without a '
+             'recorded demand)',
+             f'bag order: max |output diff| HA1 {a["max_abs_output_diff"][0]:.3g}, HA2 '
+             f'{a["max_abs_output_diff"][1]:.3g} units; {a["periods_differing"]} periods differ '
+             f'({a["status_differs"]} in status)',
+             f'resolved:  max |output diff| HA1 {b["max_abs_output_diff"][0]:.3g}, HA2 '
+             f'{b["max_abs_output_diff"][1]:.3g} units; {b["periods_differing"]} periods differ; '
+             f'{b["explained_by_setpoint_order"]} explained by the setpoint arrival order']
+    for e in r['differences'][:10]:
+        lines.append(f'  t = {e["t_s"]:.3f} s: {e["reason"]}')
+    if len(r['differences']) > 10:
+        lines.append(f'  ... {len(r["differences"]) - 10} more in replay_controller.json')
+    return '\n'.join(lines)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='ros2 run tvc_bringup replay',
+                                description='Replay a bag through the estimator or the controller core and '
+                                            'compare with what the bag recorded (thesis sec. 5.4.1, offline).')
+    p.add_argument('bag', help='bag directory or .mcap file')
+    p.add_argument('--what', choices=('estimator', 'controller'), required=True)
+    p.add_argument('--filter', choices=FILTERS, help='estimator filter (default: the run\'s, else config)')
+    p.add_argument('--joint', choices=JOINTS, help='platform joint (default: the run\'s, else inferred)')
+    p.add_argument('--imu', choices=IMUS, help='estimator IMU (default: the run\'s, else config)')
+    p.add_argument('--namespace', default=None, help='topics under this namespace (default: any)')
+    p.add_argument('--attitude-topic', default=None,
+                   help='relative topic of the recorded estimate (estimator; default attitude, or '
+                        'attitude/estimate when attitude is not a filter\'s) or of the controller\'s input '
+                        '(controller; default attitude)')
+    p.add_argument('--controller', choices=KINDS, help='controller kind (default: the run\'s, else config)')
+    for gain in ('kp', 'ki', 'kv'):
+        p.add_argument(f'--{gain}', type=float, help=f'controller gain {gain} (default: config)')
+    p.add_argument('--windup-limit', type=float, help='units (pi, model_based)')
+    p.add_argument('--output-limit', type=float, help='units')
+    p.add_argument('--load', default=None, help='payload (model_based gravity compensation)')
+    p.add_argument('--stale-periods', type=int, default=None)
+    p.add_argument('--clock', choices=CLOCKS, default='stamp',
+                   help='controller clock for the stale checks: the attitude stamp (lock-step, default) '
+                        'or the bag log time (real-time runs)')
+    p.add_argument('-o', '--output', default=None, help='directory for the CSV, JSON and PNG')
+    return p
+
+
+def main(args: list[str] | None = None) -> int:
+    a = parser().parse_args(sys.argv[1:] if args is None else args)
+    try:
+        bag = Bag(a.bag, a.namespace)
+        if a.what == 'estimator':
+            result = replay_estimator(bag, a.filter, a.joint, a.imu, a.attitude_topic)
+            text = format_estimator(result)
+            write = write_estimator_outputs
+        else:
+            gains = {g: v for g, v in (('kp', a.kp), ('ki', a.ki), ('kv', a.kv),
+                                       ('windup_limit', a.windup_limit)) if v is not None}
+            result = replay_controller(bag, a.controller, a.joint, a.load, gains, a.output_limit,
+                                       a.stale_periods, a.attitude_topic, a.clock)
+            text = format_controller(result)
+            write = write_controller_outputs
+        print(text)
+        if a.output:
+            paths = write(result, Path(a.output))
+            print(f'wrote {", ".join(p.name for p in paths)} to {a.output}')
+    except ReplayError as exc:
+        print(f'replay: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'replay: error: {exc}', file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
