@@ -218,6 +218,12 @@ def _settings(cli: dict[str, Any], recorded: dict[str, Any], defaults: dict[str,
     return values, origin
 
 
+def _differences_from_run(values: dict, recorded: dict, names) -> dict:
+    """Settings of the replay that differ from what the bag's /parameter_events recorded of the run."""
+    return {k: {'replay': values[k], 'run': recorded[k]} for k in names
+            if k in recorded and values.get(k) != recorded[k]}
+
+
 def _infer_joint(bag: Bag) -> str:
     """Gimbaled exactly when the bag has encoder angles (only the gimbal has encoders, sec. 5.2)."""
     return 'gimbaled' if bag.find('gimbal/joint_states') is not None else 'homokinetic'
@@ -341,6 +347,7 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         'what': 'estimator', 'bag': str(bag.path), 'imu_topic': imu_topic,
         'settings': {k: values[k] for k in ('filter', 'joint', 'imu')},
         'settings_origin': {k: origin[k] for k in ('filter', 'joint', 'imu')},
+        'differs_from_run': _differences_from_run(values, recorded, ('filter', 'joint', 'imu', 'weight')),
         'samples': int(len(replay.stamps)), 'counters': vars(estimator.counters).copy(),
         'calibrated': bool(estimator.calibrated),
         'gyro_bias_rad_s': estimator.gyro_bias.tolist(), 'accel_bias_m_s2': estimator.accel_bias.tolist()}
@@ -666,6 +673,8 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
                      'stale_periods': values['stale_periods'], 'period_s': period, 'clock': clock},
         'settings_origin': {k: origin[k] for k in ('controller', 'joint', 'load', 'output_limit',
                                                     'stale_periods')},
+        'differs_from_run': _differences_from_run({**values, 'controller': kind}, recorded,
+                                                  ('controller', 'joint', 'load', *cli)),
         'periods': len(rows), 'recorded_demands': len(recorded_demands) + watchdog,
         'watchdog_demands': watchdog, 'attitudes_without_demand': unmatched,
         'bag_order': {'max_abs_output_diff': np.max(np.abs(out_a - out_rec), axis=0).tolist(),
@@ -699,16 +708,25 @@ def _resolve(replica: ControllerReplica, msg, now, rec, setpoints: list) -> tupl
     stamp = stamp_seconds(msg.header)
     window = [sp for sp in setpoints
               if stamp - replica.limit - _STAMP_TOLERANCE <= stamp_seconds(sp.header) <= stamp + _STAMP_TOLERANCE]
+    same_lengths = None         # (setpoint, output difference) of a candidate giving the recorded l_d
     for sp in sorted(window, key=stamp_seconds_key, reverse=True) + [None]:
         replica.restore(state)
         replica.setpoint, replica.setpoint_invalid = sp, ''
         trial = replica.on_attitude(msg, now)
         if _matches(trial, rec):
             return trial, _setpoint_stamp(sp), None
+        if same_lengths is None and trial.status == rec.status and \
+                np.all(np.abs(trial.desired - np.asarray(rec.length_desired)) <= LENGTH_TOLERANCE):
+            same_lengths = (sp, float(np.max(np.abs(trial.output - np.asarray(rec.output, dtype=float)))))
     replica.restore(first_state)
-    why = (f'recorded status {rec.status} ({rec.reason or "ok"}), replay {first.status} ({first.reason or "ok"})'
-           if first.status != rec.status else
-           'no recorded setpoint reproduces the recorded desired lengths and output')
+    if first.status != rec.status:
+        why = f'recorded status {rec.status} ({rec.reason or "ok"}), replay {first.status} ({first.reason or "ok"})'
+    elif same_lengths is not None:
+        why = (f'the setpoint stamped {_setpoint_stamp(same_lengths[0])} gives the recorded desired lengths '
+               f'but the output differs by {same_lengths[1]:.3g} units (another controller kind, gains or '
+               'integral state)')
+    else:
+        why = 'no recorded setpoint reproduces the recorded desired lengths'
     return first, _setpoint_stamp(state[0]), why
 
 
@@ -778,9 +796,10 @@ def _figure_estimator(result: dict, c: dict, path: Path) -> None:
     fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     labels = {'encoders': 'Encoders', 'ground_truth': 'Sim (ground truth)', 'recorded': 'Recorded estimate'}
     for ax, a in zip(axs, ('alpha', 'beta')):
-        for name, style in (('encoders', '-'), ('ground_truth', '-'), ('recorded', ':')):
+        for name, style, width in (('encoders', '-', 1.5), ('ground_truth', '-', 1.5), ('recorded', '-', 4.0)):
             if f'{name}_{a}_rad' in c:
-                ax.plot(c['t_s'], np.degrees(c[f'{name}_{a}_rad']), style, label=labels[name])
+                ax.plot(c['t_s'], np.degrees(c[f'{name}_{a}_rad']), style, lw=width,
+                        alpha=0.4 if name == 'recorded' else 1.0, label=labels[name])
         ax.plot(c['t_s'], np.degrees(c[f'replay_{a}_rad']), '--', label=f'Replay ({result["settings"]["filter"]})')
         ax.set_ylabel(f'{a} [deg]')
         ax.grid(True)
@@ -818,6 +837,7 @@ def format_estimator(r: dict) -> str:
     lines = [f'estimator replay of {r["bag"]}: {s["filter"]} filter, {s["joint"]} joint, IMU {s["imu"]} '
              f'({r["imu_topic"]}, {r["samples"]} samples; settings from '
              f'{", ".join(f"{k}: {v}" for k, v in r["settings_origin"].items())})']
+    lines += _run_differences(r)
     if not r['calibrated']:
         lines.append('  the replayed filter never calibrated (no rest window): no error figures')
     rec = r.get('recorded')
@@ -842,6 +862,11 @@ def format_estimator(r: dict) -> str:
     return '\n'.join(lines)
 
 
+def _run_differences(r: dict) -> list[str]:
+    d = r.get('differs_from_run') or {}
+    return [f'  note: the run used {k} = {v["run"]!r}, this replay {v["replay"]!r}' for k, v in d.items()]
+
+
 def format_controller(r: dict) -> str:
     """The controller summary as text."""
     s = r['settings']
@@ -849,6 +874,7 @@ def format_controller(r: dict) -> str:
     lines = [f'controller replay of {r["bag"]}: {s["controller"]} controller {s["gains"]}, {s["joint"]} joint, '
              f'load {s["load"]} (settings from '
              f'{", ".join(f"{k}: {v}" for k, v in r["settings_origin"].items())})',
+             *_run_differences(r),
              f'{r["periods"]} periods compared with {r["topics"]["demand"]} '
              f'({r["watchdog_demands"]} watchdog demands, {r["attitudes_without_demand"]} attitudes without a '
              'recorded demand)',
