@@ -101,11 +101,13 @@ def test_executes_the_planned_spool_motion(emulator):
     assert emu.plant.state.q[0] != 0.0                     # the plant moved
 
 
-def test_stale_command_is_ignored(emulator):
+@pytest.mark.parametrize('late', [1, 3])
+def test_stale_command_is_ignored(emulator, late):
+    """A command answering a sample older than the last one comes after its period: dropped."""
     emu, port = emulator()
-    for _ in range(3):
+    for _ in range(late):
         emu.tick()
-    old = read_frames(port)[0]                              # answered three periods late
+    old = read_frames(port)[0]                              # answered `late` periods late
     cmd, _ = command_for(old, [StepperPlanner(PLATFORM.valve) for _ in range(2)], (0.1, 0.1), 1, 0.0)
     port.write(p.encode_valve(cmd))
     port.flush()

@@ -261,8 +261,12 @@ class DaqEmulator:
             return True
         start = now
         if f.flags & p.FLAG_REPLY_VALID:
+            # Frames are read at the period boundaries, so one that arrived during the
+            # period after the last sample counts as received just after that sample:
+            # its age at receipt exceeds one period iff it answers an earlier sample
+            # (whose period the plant has already integrated) -- or one from the future.
             age_us = (self.t_us - f.t_start_us) % p.DAQ_CLOCK_MODULO
-            if age_us > self.period_us:      # older than one period (or from the future): stale
+            if age_us >= self.period_us:
                 self.stats.stale_commands += 1
                 return False
             start = now - age_us * 1e-6
