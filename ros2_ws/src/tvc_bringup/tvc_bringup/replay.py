@@ -322,26 +322,17 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
     values, origin = _settings({'filter': filter, 'joint': joint, 'imu': imu}, recorded, defaults)
     if 'joint' not in recorded and joint is None:
         values['joint'], origin['joint'] = _infer_joint(bag), 'inferred from the bag topics'
+    platform = platform or load_platform()
     try:
         config = estimator_config(values)
-        estimator = AttitudeEstimator(platform or load_platform(), config)
+        AttitudeEstimator(platform, config)
     except (ValueError, TypeError, KeyError) as exc:
         raise ReplayError(f'estimator settings: {exc}') from None
     imu_topic = bag.topic(f'imu/{config.imu}/data_raw')
-
-    # What the node does per message (EstimatorNode._on_imu), in recorded order.
-    stamps, angles, status = [], [], []
-    for _, msg in bag.read(imu_topic):
-        gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
-        accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z])
-        est = estimator.update(stamp_seconds(msg.header), gyro, accel)
-        if est is not None:
-            stamps.append(stamp_ns(msg.header))
-            angles.append([est.alpha, est.beta, est.theta, est.phi])
-            status.append(est.status)
-    if not stamps:
+    imu_msgs = bag.read(imu_topic)
+    replay, estimator = run_estimator(platform, config, imu_msgs)
+    if not len(replay.stamps):
         raise ReplayError(f'{imu_topic}: no valid IMU sample to replay')
-    replay = Series4(np.array(stamps, dtype=np.int64), np.array(angles, dtype=float), np.array(status))
     t0 = int(replay.stamps[0])
     result: dict[str, Any] = {
         'what': 'estimator', 'bag': str(bag.path), 'imu_topic': imu_topic,
@@ -359,26 +350,34 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         msgs = bag.read(recorded_topic)
         rec = _attitude_series(msgs)
         sources = sorted({int(m.source) for _, m in msgs})
-        i, j = rec.at(replay.stamps)
-        diff = np.abs(replay.angles[i] - rec.angles[j])
-        diff[:, 3] = np.abs(wrap(replay.angles[i, 3] - rec.angles[j, 3]))
         same_filter = all(s in _FILTER_SOURCES for s in sources)
-        result['recorded'] = {
+        missed = np.setdiff1d(replay.stamps, rec.stamps)        # samples the node never estimated
+        r = result['recorded'] = {
             'topic': recorded_topic, 'sources': sources, 'from_a_filter': same_filter,
-            'messages': int(len(rec.stamps)), 'matched': int(len(i)),
-            'only_in_replay': int(len(replay.stamps) - len(i)), 'only_in_bag': int(len(rec.stamps) - len(j)),
-            'max_abs_diff_rad': {a: float(diff[:, k].max()) if len(i) else float('nan')
-                                 for k, a in enumerate(ANGLES)},
-            'status_differs': int(np.sum(replay.status[i] != rec.status[j])),
-            'first_difference_s': _first_difference(replay.stamps[i], diff, t0)}
-        r = result['recorded']
-        r['reproduced'] = bool(len(i) == len(rec.stamps) == len(replay.stamps) and r['status_differs'] == 0
-                               and max(r['max_abs_diff_rad'].values()) <= 1e-12)
-        if len(rec.stamps) > len(j) or not same_filter:
-            r['note'] = ('the recorded attitude is not an IMU filter\'s (source '
-                         f'{sources}): not a determinism check') if not same_filter else \
-                ('the bag has estimates without an IMU sample: the recorder missed samples the '
-                 'estimator received (sensor-data QoS is best effort)')
+            'messages': int(len(rec.stamps)), 'missed_by_node': int(len(missed)),
+            'missing_in_bag': int(len(np.setdiff1d(rec.stamps, replay.stamps))),
+            'replayed': 'every IMU sample of the bag'}
+        compared = replay
+        if len(missed) and same_filter:
+            # The node's estimates are one per sample it received (a rejected sample leaves the
+            # filter untouched), so the samples it received are the stamps it estimated.
+            compared, _ = run_estimator(platform, config, imu_msgs, only=set(rec.stamps.tolist()))
+            r['replayed'] = f'the {len(compared.stamps)} IMU samples the node received'
+            r['full_replay_max_abs_diff_rad'] = _compare(replay, rec)[0]
+            r['first_missed_s'] = float((missed[0] - t0) * 1e-9)
+        r['max_abs_diff_rad'], r['matched'], r['status_differs'], r['first_difference_s'] = _compare(
+            compared, rec, t0)
+        r['reproduced'] = bool(same_filter and r['matched'] == len(rec.stamps) == len(compared.stamps)
+                               and r['status_differs'] == 0 and max(r['max_abs_diff_rad'].values()) <= 1e-12)
+        if not same_filter:
+            r['note'] = f'the recorded attitude is not an IMU filter\'s (source {sources}): not a determinism check'
+        elif r['missing_in_bag']:
+            r['note'] = ('the bag has estimates without an IMU sample: the recorder missed samples the '
+                         'estimator received (sensor-data QoS is best effort)')
+        elif len(missed):
+            r['note'] = (f'the estimator node missed {len(missed)} of the bag\'s IMU samples (first at '
+                         f't = {r["first_missed_s"]:.2f} s: started late or best-effort QoS)')
+        i, j = rec.at(replay.stamps)
         rows['recorded'] = (rec, i, j)
 
     # (b) references: ground truth and, on the gimbal, the encoders
@@ -394,12 +393,49 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         refs['encoders'] = (js, _encoder_series(bag.read(js)))
     for name, (topic, ref) in refs.items():
         i, j = ref.at(replay.stamps)
-        keep = calibrated[i]
-        result['errors'][name] = {'topic': topic, 'samples': int(np.sum(keep)),
-                                  **angle_errors(replay.angles[i[keep]], ref.angles[j[keep]])}
         rows[name] = (ref, i, j)
+        keep = calibrated[i]
+        if keep.any():       # errors only of a calibrated filter (before, it reports its start-up)
+            result['errors'][name] = {'topic': topic, 'samples': int(np.sum(keep)),
+                                      **angle_errors(replay.angles[i[keep]], ref.angles[j[keep]])}
     result['_rows'] = rows
     return result
+
+
+def run_estimator(platform: Platform, config: EstimatorConfig, imu_msgs: list[tuple[int, Any]],
+                  only: set[int] | None = None) -> tuple[Series4, AttitudeEstimator]:
+    """The estimates of IMU messages, fed as ``EstimatorNode._on_imu`` does, in recorded order.
+
+    Parameters
+    ----------
+    only : set of int, optional
+        Feed only the samples with these stamps (ns).
+    """
+    estimator = AttitudeEstimator(platform, config)
+    stamps, angles, status = [], [], []
+    for _, msg in imu_msgs:
+        key = stamp_ns(msg.header)
+        if only is not None and key not in only:
+            continue
+        gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
+        accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z])
+        est = estimator.update(stamp_seconds(msg.header), gyro, accel)
+        if est is not None:
+            stamps.append(key)
+            angles.append([est.alpha, est.beta, est.theta, est.phi])
+            status.append(est.status)
+    return Series4(np.array(stamps, dtype=np.int64), np.array(angles, dtype=float).reshape(-1, 4),
+                   np.array(status, dtype=int)), estimator
+
+
+def _compare(replay: Series4, rec: Series4, t0: int | None = None) -> tuple[dict, int, int, float | None]:
+    """Max |replay - recorded| per angle (rad), matched samples, status differences, first difference (s)."""
+    i, j = rec.at(replay.stamps)
+    diff = np.abs(replay.angles[i] - rec.angles[j])
+    diff[:, 3] = np.abs(wrap(replay.angles[i, 3] - rec.angles[j, 3]))
+    worst = {a: float(diff[:, k].max()) if len(i) else float('nan') for k, a in enumerate(ANGLES)}
+    first = _first_difference(replay.stamps[i], diff, t0 if t0 is not None else int(replay.stamps[0]))
+    return worst, int(len(i)), int(np.sum(replay.status[i] != rec.status[j])), first
 
 
 def _recorded_attitude_topic(bag: Bag, requested: str | None) -> str | None:
@@ -843,8 +879,8 @@ def format_estimator(r: dict) -> str:
     rec = r.get('recorded')
     if rec:
         d = rec['max_abs_diff_rad']
-        lines.append(f'replay vs recorded {rec["topic"]}: {rec["matched"]} of {rec["messages"]} samples matched '
-                     f'({rec["only_in_replay"]} only in the replay, {rec["only_in_bag"]} only in the bag); '
+        lines.append(f'replay of {rec["replayed"]} vs recorded {rec["topic"]}: {rec["matched"]} of '
+                     f'{rec["messages"]} estimates matched; '
                      f'max |diff| ' + ', '.join(f'{a} {d[a]:.3g}' for a in ANGLES) +
                      f' rad; status differs {rec["status_differs"]}; '
                      f'{"REPRODUCED" if rec["reproduced"] else "not reproduced"}')

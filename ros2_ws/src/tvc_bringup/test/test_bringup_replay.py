@@ -1,0 +1,250 @@
+"""Offline replay (tvc_bringup.replay): the estimator and controller cores against recorded bags.
+
+One short lock-step run of the sec. 5.4.1 validation experiment (encoders in the
+loop, the complementary filter as a shadow on attitude/estimate) is recorded
+once for the module; constructed bags (tvc_bags.writer) test the reference and
+setpoint-order logic against closed forms, and the error paths.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import Parameter, ParameterEvent, ParameterType, ParameterValue
+from sensor_msgs.msg import Imu, JointState
+from tvc_bags.cdr import encode
+from tvc_bags.writer import BagWriter
+from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
+from tvc_model.kinematics import PlatformKinematics
+from tvc_model.params import load_platform
+from tvc_testing.fixtures import next_domain_id, ros_env
+
+from tvc_bringup import replay
+from tvc_bringup.experiments import EXPERIMENTS, run
+
+DT_NS = 20_000_000     # the DAQ period, 0.02 s
+
+
+@pytest.fixture(scope='module')
+def validation_bag(tmp_path_factory):
+    """3 s of estimator_validation_gimbaled (2 s rest + 1 s of the circle), on a domain of its own."""
+    bag = tmp_path_factory.mktemp('replay') / 'validation'
+    with pytest.MonkeyPatch.context() as mp:
+        for k, v in ros_env(next_domain_id()).items():
+            mp.setenv(k, v)
+        code = run(EXPERIMENTS['estimator_validation_gimbaled'], bag, extra=('duration:=3.0',),
+                   wall_limit=60.0)
+    assert code == 0
+    return bag
+
+
+def _stamp(msg, k):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * DT_NS, 10 ** 9)
+    return msg
+
+
+# --- estimator ---------------------------------------------------------------------------------
+def test_estimator_replay_reproduces_the_recorded_filter_bit_for_bit(validation_bag, tmp_path):
+    r = replay.replay_estimator(replay.Bag(validation_bag))
+    assert r['settings'] == {'filter': 'complementary', 'joint': 'gimbaled', 'imu': 'lower'}
+    rec = r['recorded']
+    # attitude is the encoders' (in the loop); the shadow filter's estimate is chosen
+    assert rec['topic'].endswith('/attitude/estimate') and rec['from_a_filter']
+    assert rec['matched'] == rec['messages'] > 100 and rec['missing_in_bag'] == 0
+    # a shadow estimator outside the lock-step loop may miss best-effort IMU samples: the replay
+    # then feeds the ones it estimated (each accepted sample gives one estimate)
+    assert rec['messages'] + rec['missed_by_node'] == r['samples']
+    assert all(v == 0.0 for v in rec['max_abs_diff_rad'].values())
+    assert rec['status_differs'] == 0 and rec['reproduced']
+    # The encoders quantize to 0.18 deg/count (platform.yaml), so the errors against them and
+    # against the ground truth differ by at most half a count on average.
+    half_count = 0.09
+    for a in ('alpha', 'beta'):
+        enc, gt = r['errors']['encoders'][a], r['errors']['ground_truth'][a]
+        assert abs(enc['mean'] - gt['mean']) <= half_count
+        assert abs(enc['max'] - gt['max']) <= 2 * half_count
+    assert r['errors']['encoders']['samples'] > 40       # after the 2 s calibration
+    paths = replay.write_estimator_outputs(r, tmp_path)
+    assert [p.name for p in paths] == ['replay_estimator.csv', 'replay_estimator.json',
+                                       'replay_estimator_alpha_beta.png']
+    assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_a_different_filter_does_not_reproduce_the_recording(validation_bag):
+    r = replay.replay_estimator(replay.Bag(validation_bag), filter='mahony')
+    assert not r['recorded']['reproduced']
+    assert max(r['recorded']['max_abs_diff_rad'].values()) > 1e-6
+
+
+def test_encoder_attitude_is_the_recorded_attitude_but_not_a_filter(validation_bag):
+    r = replay.replay_estimator(replay.Bag(validation_bag), attitude_topic='attitude')
+    assert r['recorded']['sources'] == [Attitude.SOURCE_ENCODERS]
+    assert not r['recorded']['from_a_filter'] and not r['recorded']['reproduced']
+    assert 'not a determinism check' in r['recorded']['note']
+
+
+def _static_bag(path, alpha, beta, seconds=3.0, drop_imu=False, parameters=None):
+    """A gimbal held at (alpha, beta) by the encoders while the IMU reads the vertical at rest.
+
+    ``parameters``: string parameters the estimator node declared (on /parameter_events).
+    """
+    g = float(np.linalg.norm(load_platform().geometry.gravity))
+    with BagWriter(path) as w:
+        if not drop_imu:
+            w.add_topic('/tvc/imu/lower/data_raw', 'sensor_msgs/msg/Imu')
+        w.add_topic('/tvc/gimbal/joint_states', 'sensor_msgs/msg/JointState')
+        if parameters:
+            w.add_topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent')
+            for name, value in parameters.items():
+                ev = ParameterEvent(node='/tvc/estimator', new_parameters=[Parameter(
+                    name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])
+                w.write('/parameter_events', encode('rcl_interfaces/msg/ParameterEvent', ev), 0)
+        for k in range(int(round(seconds / 0.02)) + 1):
+            imu = _stamp(Imu(), k)
+            imu.linear_acceleration.z = g
+            imu.orientation_covariance[0] = -1.0
+            if not drop_imu:
+                w.write('/tvc/imu/lower/data_raw', encode('sensor_msgs/msg/Imu', imu), k * DT_NS)
+            js = _stamp(JointState(name=['gimbal_alpha_joint', 'gimbal_beta_joint'],
+                                   position=[alpha, beta]), k)
+            w.write('/tvc/gimbal/joint_states', encode('sensor_msgs/msg/JointState', js), k * DT_NS)
+    return path
+
+
+def test_error_against_the_encoders_is_the_held_angle(tmp_path):
+    alpha, beta = math.radians(3.0), math.radians(-2.0)
+    r = replay.replay_estimator(replay.Bag(_static_bag(tmp_path / 'static', alpha, beta)))
+    assert r['settings']['joint'] == 'gimbaled'            # inferred: the bag has encoders
+    assert r['calibrated'] and 'recorded' not in r and 'ground_truth' not in r['errors']
+    e = r['errors']['encoders']
+    # The IMU says vertical; the encoders say (alpha, beta): the error is the held angle, and the
+    # tilt of the gimbal is acos(cos(alpha) cos(beta)) (z'' of either rotation order, eq. 3.1-3.2).
+    assert e['alpha']['mean'] == pytest.approx(3.0, abs=1e-9)
+    assert e['alpha']['max'] == pytest.approx(3.0, abs=1e-9)
+    assert e['beta']['mean'] == pytest.approx(2.0, abs=1e-9)
+    tilt = math.degrees(math.acos(math.cos(alpha) * math.cos(beta)))
+    assert e['theta']['mean'] == pytest.approx(tilt, abs=1e-9)
+    # every sample after the 2 s calibration window (config/estimator.yaml) up to t = 3 s
+    assert 1.9 < r['window_start_s'] <= 2.0
+    assert e['samples'] == 150 - round(r['window_start_s'] / 0.02) + 1
+
+
+def test_settings_come_from_the_command_line_then_the_bag_then_the_config(tmp_path):
+    bag = replay.Bag(_static_bag(tmp_path / 'params', 0.0, 0.0, seconds=0.5,
+                                 parameters={'filter': 'mahony', 'joint': 'homokinetic'}))
+    r = replay.replay_estimator(bag)
+    assert r['settings'] == {'filter': 'mahony', 'joint': 'homokinetic', 'imu': 'lower'}
+    assert r['settings_origin'] == {'filter': 'bag', 'joint': 'bag', 'imu': 'default'}
+    assert r['differs_from_run'] == {}
+    r = replay.replay_estimator(bag, filter='complementary')
+    assert r['settings_origin']['filter'] == 'command line'
+    assert r['differs_from_run'] == {'filter': {'replay': 'complementary', 'run': 'mahony'}}
+    assert "the run used filter = 'mahony'" in replay.format_estimator(r)
+
+
+# --- controller ---------------------------------------------------------------------------------
+def test_controller_replay_reproduces_the_recorded_demand(validation_bag, tmp_path):
+    r = replay.replay_controller(replay.Bag(validation_bag))
+    assert r['settings']['controller'] == 'p' and r['settings']['joint'] == 'gimbaled'
+    assert r['periods'] == r['recorded_demands'] > 100
+    # with the setpoint the controller had, every period is reproduced exactly
+    assert r['resolved']['periods_differing'] == 0
+    assert r['resolved']['max_abs_output_diff'] == [0.0, 0.0]
+    # periods that differ in bag order are all explained by the setpoint's arrival order
+    assert r['bag_order']['periods_differing'] == r['resolved']['explained_by_setpoint_order']
+    assert all('arrival order' in d['reason'] for d in r['differences'])
+    paths = replay.write_controller_outputs(r, tmp_path)
+    assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_setpoint_logged_after_its_attitude_is_explained(tmp_path):
+    """Demands made with setpoint k, but the bag logs setpoint k after attitude k for odd k."""
+    platform = load_platform()
+    kin = PlatformKinematics(platform, 'gimbaled')
+    kp = replay.controller_defaults(platform)['p.kp']
+    n, swapped = 30, 0
+    with BagWriter(tmp_path / 'order') as w:
+        for topic, t in (('/tvc/attitude', 'tvc_interfaces/msg/Attitude'),
+                         ('/tvc/attitude/setpoint', 'tvc_interfaces/msg/AttitudeSetpoint'),
+                         ('/tvc/valves/demand', 'tvc_interfaces/msg/ValveDemand')):
+            w.add_topic(topic, t)
+        for k in range(n):
+            theta = math.radians(0.2 * k)                  # a ramp: each setpoint differs
+            sp = _stamp(AttitudeSetpoint(theta=theta, phi=0.0), k)
+            att = _stamp(Attitude(status=Attitude.STATUS_CALIBRATED, source=Attitude.SOURCE_ENCODERS), k)
+            desired = kin.lengths_for(theta, 0.0)
+            actual = kin.lengths_for(0.0, 0.0)
+            u = np.clip(kp * (desired - actual), -200.0, 200.0)   # sec. 5.2: u = sat(kp e)
+            d = _stamp(ValveDemand(output=u.tolist(), length_desired=desired.tolist(),
+                                   length_actual=actual.tolist(), status=ValveDemand.STATUS_OK), k)
+            order = [('/tvc/attitude', att), ('/tvc/attitude/setpoint', sp)] if k % 2 else \
+                [('/tvc/attitude/setpoint', sp), ('/tvc/attitude', att)]
+            swapped += k % 2
+            for topic, msg in order + [('/tvc/valves/demand', d)]:
+                w.write(topic, encode(type(msg).__module__.split('.')[0] + '/msg/' + type(msg).__name__, msg),
+                        k * DT_NS)
+    r = replay.replay_controller(replay.Bag(tmp_path / 'order'))
+    assert r['bag_order']['periods_differing'] == swapped
+    assert r['resolved']['explained_by_setpoint_order'] == swapped
+    assert r['resolved']['periods_differing'] == 0
+    first = r['differences'][0]
+    assert first['t_s'] == pytest.approx(0.02)
+    assert 'setpoint stamped 0.020000 s' in first['reason'] and 'logs 0.000000 s' in first['reason']
+    # one period of the ramp: kp times the length change of 0.2 deg of tilt
+    step = np.max(np.abs(kp * (kin.lengths_for(math.radians(0.2), 0.0) - kin.lengths_for(0.0, 0.0))))
+    assert first['max_abs_diff'] == pytest.approx(step, rel=1e-6)
+
+
+# --- invalid input: message and exit code 2, no traceback ------------------------------------------
+def _run_main(args, capsys):
+    code = replay.main(args)
+    return code, capsys.readouterr()
+
+
+def test_not_a_bag(tmp_path, capsys):
+    f = tmp_path / 'notes.txt'
+    f.write_text('not an mcap file\n')
+    for path in (f, tmp_path / 'missing'):
+        code, out = _run_main([str(path), '--what', 'estimator'], capsys)
+        assert code == 2 and 'not a readable MCAP bag' in out.err and 'Traceback' not in out.err
+
+
+def test_empty_bag(tmp_path, capsys):
+    with BagWriter(tmp_path / 'empty') as w:
+        w.add_topic('/tvc/imu/lower/data_raw', 'sensor_msgs/msg/Imu')
+    code, out = _run_main([str(tmp_path / 'empty'), '--what', 'estimator'], capsys)
+    assert code == 2 and 'holds no messages' in out.err
+
+
+def test_missing_topics(tmp_path, capsys):
+    bag = _static_bag(tmp_path / 'noimu', 0.0, 0.0, seconds=0.2, drop_imu=True)
+    code, out = _run_main([str(bag), '--what', 'estimator'], capsys)
+    assert code == 2 and "no topic 'imu/lower/data_raw'" in out.err
+    code, out = _run_main([str(bag), '--what', 'controller'], capsys)
+    assert code == 2 and "no topic 'attitude'" in out.err
+    code, out = _run_main([str(bag), '--what', 'estimator', '--namespace', 'other'], capsys)
+    assert code == 2 and "under namespace 'other'" in out.err
+
+
+def test_bad_settings(validation_bag, capsys):
+    code, out = _run_main([str(validation_bag), '--what', 'controller', '--kv', '3'], capsys)
+    assert code == 2 and "no gain 'kv'" in out.err
+    code, out = _run_main([str(validation_bag), '--what', 'controller', '--load', 'anvil'], capsys)
+    assert code == 2 and 'anvil' in out.err
+    with pytest.raises(SystemExit) as exc:
+        replay.main([str(validation_bag), '--what', 'everything'])
+    assert exc.value.code == 2
+
+
+def test_command_line_writes_the_outputs(validation_bag, tmp_path, capsys):
+    code, out = _run_main([str(validation_bag), '--what', 'estimator', '-o', str(tmp_path)], capsys)
+    assert code == 0 and 'REPRODUCED' in out.out and 'thesis vs encoders' in out.out
+    code, out = _run_main([str(validation_bag), '--what', 'controller', '-o', str(tmp_path)], capsys)
+    assert code == 0 and 'resolved:' in out.out
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        'replay_controller.csv', 'replay_controller.json', 'replay_controller_output.png',
+        'replay_estimator.csv', 'replay_estimator.json', 'replay_estimator_alpha_beta.png']
+    assert os.path.getsize(tmp_path / 'replay_estimator.csv') > 1000
