@@ -217,7 +217,7 @@ static void stop(const double *P, int i, double l, double v, double *f, double *
 static void flow(const double *P, double a, double dp, double *q, double *s)
 {
     double ss = dp * dp + P[P_DPT2];
-    double rr = pow(ss, -0.25);
+    double rr = 1.0 / sqrt(sqrt(ss));
     double ka = P[P_K] * a;
     *q = ka * dp * rr;
     *s = ka * rr * (0.5 * dp * dp + P[P_DPT2]) / ss;
@@ -231,22 +231,28 @@ static void chamber_c(const double *P, double base, double cb, double a_in, doub
 #define RESID(xx, rr, dd) do { double q1, s1, q2, s2; flow(P, a_in, ps - (xx), &q1, &s1); \
         flow(P, a_out, (xx) - pt, &q2, &s2); rr = (xx) - base - cb * (q1 - q2 + demand); \
         dd = 1.0 + cb * (s1 + s2); } while (0)
-    double lo = P[P_PVAP], r, dr;
-    RESID(lo, r, dr);
-    if (r >= 0.0) { *pout = lo; *dpdv = 0.0; return; }
-    double hi = guess;
-    if (ps > hi) hi = ps;
-    if (base > hi) hi = base;
-    hi += 1e5;
-    RESID(hi, r, dr);
-    while (r <= 0.0) { hi = 2.0 * hi + 1e6; RESID(hi, r, dr); }
-    double x = guess < lo ? lo : (guess > hi ? hi : guess);
+    /* Newton from the guess inside a bracket [lo, hi] that shrinks with each
+     * residual's sign (hi starts open); bisection whenever a step leaves it;
+     * the vapour floor is tested only when a step heads below it */
+    double vap = P[P_PVAP], lo = vap, hi = INFINITY, r, dr;
+    int floor_checked = 0;
+    double x = guess > vap ? guess : vap;
     for (int it = 0; it < 100; ++it) {
         RESID(x, r, dr);
         if (r > 0.0) hi = x; else lo = x;
         double nx = x - r / dr;
-        if (!(lo < nx && nx < hi)) nx = 0.5 * (lo + hi);
-        if (fabs(nx - x) <= 1e-12 * (1.0 + fabs(x)) || hi - lo <= 1e-12 * (1.0 + fabs(x))) { x = nx; break; }
+        if (nx <= lo) {
+            if (lo == vap && !floor_checked) {
+                double rv, dv;
+                RESID(vap, rv, dv);
+                floor_checked = 1;
+                if (rv >= 0.0) { *pout = vap; *dpdv = 0.0; return; }
+            }
+            nx = 0.5 * (lo + (hi < INFINITY ? hi : x));
+        } else if (nx >= hi) {
+            nx = 0.5 * (lo + hi);
+        }
+        if (fabs(nx - x) <= 1e-12 * (1.0 + fabs(x))) { x = nx; break; }
         x = nx;
     }
     RESID(x, r, dr);

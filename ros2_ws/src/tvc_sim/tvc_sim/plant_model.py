@@ -462,27 +462,29 @@ class PlantModel:
             q2, s2 = valve.regularized_flow(a_out, x - pt)
             return x - base - cb * (q1 - q2 + demand), 1.0 + cb * (s1 + s2)
 
-        lo = valve.vapour
-        r_lo, _ = residual(lo)
-        if r_lo >= 0.0:
-            return lo, 0.0
-        hi = max(guess, ps, base) + 1e5
-        r_hi, _ = residual(hi)
-        while r_hi <= 0.0:
-            hi = 2.0 * hi + 1e6
-            r_hi, _ = residual(hi)
-        x = min(max(guess, lo), hi)
+        # Newton from the guess inside a bracket [lo, hi] that shrinks with each
+        # residual's sign (hi starts open); bisection whenever a step leaves it;
+        # the vapour floor is tested only when a step heads below it
+        vap = valve.vapour
+        lo, hi = vap, math.inf
+        floor_checked = False
+        x = max(guess, vap)
         for _ in range(100):
             r, dr = residual(x)
             if r > 0.0:
                 hi = x
             else:
                 lo = x
-            step = r / dr
-            nx = x - step
-            if not lo < nx < hi:
+            nx = x - r / dr
+            if nx <= lo:
+                if lo == vap and not floor_checked:
+                    floor_checked = True
+                    if residual(vap)[0] >= 0.0:
+                        return vap, 0.0
+                nx = 0.5 * (lo + (hi if hi < math.inf else x))
+            elif nx >= hi:
                 nx = 0.5 * (lo + hi)
-            if abs(nx - x) <= 1e-12 * (1.0 + abs(x)) or hi - lo <= 1e-12 * (1.0 + abs(x)):
+            if abs(nx - x) <= 1e-12 * (1.0 + abs(x)):
                 x = nx
                 break
             x = nx
