@@ -51,7 +51,7 @@ def test_step_halving_incompressible(joint):
 def test_step_halving_compressible(joint):
     """The compressible model has a lightly damped oil-column mode (~80 Hz with load 1) that a
     2 ms step does not resolve; halving the step changes the circle by a few hundredths of a
-    degree.  Bound: 0.1 deg (measured 0.05 deg)."""
+    degree (cavitation switching adds to it).  Bound: 0.1 deg (measured 0.07 deg)."""
     p = load_platform()
     coarse, _, _ = circle_run(p, joint, 'compressible', 2e-3)
     fine, _, _ = circle_run(p, joint, 'compressible', 1e-3)
