@@ -21,7 +21,7 @@ from tvc_testing.fixtures import ros_env, spin_until
 
 from tvc_daq_bridge import protocol as p
 from tvc_daq_bridge.emulator import DaqEmulator
-from tvc_daq_bridge.serial_node import SerialBridgeNode
+from tvc_daq_bridge.serial_node import STAMP_MEMORY, SerialBridgeNode
 
 PLATFORM = load_platform()
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -192,13 +192,16 @@ def test_corrupted_stream_is_resynchronised(tmp_path, node_factory, executor):
         bridge = node_factory(SerialBridgeNode, parameter_overrides=[Parameter('port', value=link)])
         activate(bridge)
         assert spin_until(executor, lambda: bridge.decoder.stats.frames >= 100, timeout=15.0)
+        bridge._stop_link()
         st = bridge.decoder.stats
         assert st.crc_errors + st.framing_errors + st.format_errors > 0 and st.resyncs > 0
         assert st.seq_gaps > 0
-        # every frame the emulator wrote intact came through (none lost to resynchronisation)
-        lost = st.seq_gaps
-        assert lost <= emu.stats.frames_dropped + emu.stats.bytes_corrupted
-        bridge._stop_link()
+        # every frame the emulator wrote intact came through: a corrupted one costs only itself
+        with bridge._lock:
+            received = {seq for seq, _ in bridge._stamps.values()}
+        with emu._lock:
+            intact = {s for s in emu.written_intact if min(received) <= s <= max(received)}
+        assert len(received) == STAMP_MEMORY and received == intact
     finally:
         emu.stop()
 
@@ -256,3 +259,28 @@ def test_entry_point_exits_2_on_bad_parameters(ros_domain):
                            '-p', 'baud:=5'], env=ros_env(ros_domain), capture_output=True, text=True,
                           timeout=30)
     assert proc.returncode == 2 and 'baud' in proc.stderr
+
+
+def test_stamps_continue_across_the_daq_clock_wrap(tmp_path, node_factory, executor):
+    link = str(tmp_path / 'daq')
+    bridge = node_factory(SerialBridgeNode, parameter_overrides=[
+        Parameter('port', value=link), Parameter('reconnect_backoff_max', value=0.05)])
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(Imu, 'imu/lower/data_raw', got.append, qos_profile_sensor_data)
+    activate(bridge)                                        # waits for the port
+    emu = DaqEmulator(PLATFORM, link=link, clock_start_us=(1 << 32) - 600_000)   # wraps at frame 30
+    emu.start()
+    try:
+        assert spin_until(executor, lambda: bridge.decoder.stats.frames >= 55 and len(got) >= 40,
+                          timeout=15.0)
+        bridge._stop_link()
+        with bridge._lock:
+            t_us = [t for _, t in bridge._stamps.values()]
+        assert any(b < a for a, b in zip(t_us, t_us[1:]))  # the DAQ clock wrapped meanwhile
+        stamps = np.array([stamp_ns(m) for m in got])
+        assert np.all(np.diff(stamps) > 0)
+        assert np.all(np.abs(np.diff(stamps) - 20e6) < 15e6)  # no jump of 71.6 min at the wrap
+        assert bridge.clock.resets == 0
+    finally:
+        emu.stop()

@@ -207,6 +207,8 @@ class DaqEmulator:
         self._watchdog = False
         # (connection number, frame) of the last valve frames received, for tests and tools
         self.received: collections.deque = collections.deque(maxlen=10_000)
+        # seq of the last sensor frames written without injected corruption
+        self.written_intact: collections.deque = collections.deque(maxlen=10_000)
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._requests: list[float] = []    # reconnect delays of requested disconnections
@@ -337,11 +339,15 @@ class DaqEmulator:
             self.stats.frames_dropped += 1
             return
         data = p.encode_sensor(frame)
+        n = 0
         if self._corrupt_p:
             data, n = corrupt(data, self._corrupt_p, self._rng)
             self.stats.bytes_corrupted += n
         if self.port.write(data):
             self.stats.frames_written += 1
+            if n == 0:
+                with self._lock:
+                    self.written_intact.append(frame.seq)
         else:
             self.stats.frames_unsent += 1
 
