@@ -118,7 +118,7 @@ class SerialLink:
         for t in self._threads:
             t.join()
         self._threads = []
-        if last_frame is not None:
+        if last_frame is not None and self.connected:
             self._write(last_frame)
         self._close('stopped')
 

@@ -158,9 +158,7 @@ class SerialBridgeNode(LifecycleNode):
             self.get_logger().error(f'bad parameters: {exc}')
             self.configure_error = str(exc)
             return TransitionCallbackReturn.FAILURE
-        self.period = self.platform.daq.period
-        self.period_ns = int(round(self.period * 1e9))
-        self.max_age_ns = int(round((self._param('max_command_age') or self.period) * 1e9))
+        self.max_age_ns = int(round((self._param('max_command_age') or self.platform.daq.period) * 1e9))
         self._msgs = self._messages()
         self.decoder = StreamDecoder(accept=(p.SensorFrame,))
         self._link = SerialLink(self._param('port'), self._param('baud'), self.decoder,
@@ -222,10 +220,11 @@ class SerialBridgeNode(LifecycleNode):
 
     # --- DAQ -> ROS (reader thread) -----------------------------------------
     def _on_link_state(self, connected: bool, reason: str) -> None:
+        if connected:
+            self.clock.restart()              # a new session: re-estimate the DAQ clock offset
         if not self.context.ok():             # shutting down: the logger has no /rosout any more
             return
         if connected:
-            self.clock.restart()              # a new session: re-estimate the DAQ clock offset
             self.get_logger().info(f'DAQ link up: {reason} (null valve command sent first)')
         else:
             self.get_logger().warning(f'DAQ link down: {reason}')
