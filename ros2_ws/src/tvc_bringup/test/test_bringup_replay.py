@@ -17,6 +17,9 @@ from rcl_interfaces.msg import Parameter, ParameterEvent, ParameterType, Paramet
 from sensor_msgs.msg import Imu, JointState
 from tvc_bags.cdr import encode
 from tvc_bags.writer import BagWriter
+from tvc_estimation.defaults import node_defaults
+from tvc_estimation.estimator import AttitudeEstimator
+from tvc_estimation.messages import stamp_seconds
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
@@ -28,17 +31,37 @@ from tvc_bringup.experiments import EXPERIMENTS, run
 DT_NS = 20_000_000     # the DAQ period, 0.02 s
 
 
+NEEDED = ('imu/lower/data_raw', 'gimbal/joint_states', 'sim/ground_truth', 'attitude', 'attitude/estimate',
+          'attitude/setpoint', 'valves/demand')
+
+
+def _complete(bag) -> list[str]:
+    """The topics the tests need that the recording lacks."""
+    b = replay.Bag(bag)
+    return [t for t in NEEDED if b.find(t) is None or b.reader.topics[b.find(t)].message_count < 100]
+
+
 @pytest.fixture(scope='module')
 def validation_bag(tmp_path_factory):
-    """3 s of estimator_validation_gimbaled (2 s rest + 1 s of the circle), on a domain of its own."""
+    """3 s of estimator_validation_gimbaled (2 s rest + 1 s of the circle), on a domain of its own.
+
+    The plant holds set 0 until the recorder subscribes to sim/ground_truth only; on a loaded
+    machine the recorder has been seen to discover other topics too late for a 3 s run, so a
+    recording without every needed topic is made again (at most three attempts).
+    """
     bag = tmp_path_factory.mktemp('replay') / 'validation'
-    with pytest.MonkeyPatch.context() as mp:
-        for k, v in ros_env(next_domain_id()).items():
-            mp.setenv(k, v)
-        code = run(EXPERIMENTS['estimator_validation_gimbaled'], bag, extra=('duration:=3.0',),
-                   wall_limit=60.0)
-    assert code == 0
-    return bag
+    missing: list[str] = []
+    for _ in range(3):
+        with pytest.MonkeyPatch.context() as mp:
+            for k, v in ros_env(next_domain_id()).items():
+                mp.setenv(k, v)
+            code = run(EXPERIMENTS['estimator_validation_gimbaled'], bag, extra=('duration:=3.0',),
+                       wall_limit=60.0)
+        assert code == 0
+        missing = _complete(bag)
+        if not missing:
+            return bag
+    pytest.fail(f'three recordings lacked {missing}')
 
 
 def _stamp(msg, k):
@@ -112,6 +135,51 @@ def _static_bag(path, alpha, beta, seconds=3.0, drop_imu=False, parameters=None)
                                    position=[alpha, beta]), k)
             w.write('/tvc/gimbal/joint_states', encode('sensor_msgs/msg/JointState', js), k * DT_NS)
     return path
+
+
+def test_replay_takes_the_samples_the_node_received(tmp_path):
+    """A node that took the 3rd copy of the re-offered set 0, missed sample 60 and whose estimate 5 was lost."""
+    platform = load_platform()
+    config = replay.estimator_config(node_defaults('estimator', 'estimator'))
+    g = float(np.linalg.norm(platform.geometry.gravity))
+    rng = np.random.default_rng(3)
+
+    def imu(k, noise):
+        m = _stamp(Imu(), k)
+        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (noise[:3] * 1e-3).tolist()
+        m.linear_acceleration.x, m.linear_acceleration.y = (noise[3:5] * 0.03).tolist()
+        m.linear_acceleration.z = g + 0.03 * noise[5]
+        return m
+
+    samples = [imu(0, rng.standard_normal(6)) for _ in range(4)] + \
+        [imu(k, rng.standard_normal(6)) for k in range(1, 151)]
+    node = AttitudeEstimator(platform, config)     # what the node received and published
+    received = [samples[2]] + [m for m in samples[4:] if stamp_k(m) != 60]
+    with BagWriter(tmp_path / 'received') as w:
+        w.add_topic('/tvc/imu/lower/data_raw', 'sensor_msgs/msg/Imu')
+        w.add_topic('/tvc/attitude', 'tvc_interfaces/msg/Attitude')
+        for m in samples:
+            w.write('/tvc/imu/lower/data_raw', encode('sensor_msgs/msg/Imu', m), stamp_k(m) * DT_NS)
+        for m in received:
+            e = node.update(stamp_seconds(m.header), [m.angular_velocity.x, m.angular_velocity.y,
+                                                            m.angular_velocity.z],
+                            [m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z])
+            if stamp_k(m) != 5:
+                att = _stamp(Attitude(theta=e.theta, phi=e.phi, alpha=e.alpha, beta=e.beta, status=e.status,
+                                      source=Attitude.SOURCE_COMPLEMENTARY), stamp_k(m))
+                w.write('/tvc/attitude', encode('tvc_interfaces/msg/Attitude', att), stamp_k(m) * DT_NS + 1)
+    r = replay.replay_estimator(replay.Bag(tmp_path / 'received'), joint='homokinetic')
+    rec = r['recorded']
+    assert (rec['reoffered_samples'], rec['took_another_copy']) == (3, 1)
+    assert (rec['missed_by_node'], rec['lost_by_recorder']) == (1, 1)
+    assert rec['reproduced'] and rec['matched'] == rec['messages'] == 149
+    assert all(v == 0.0 for v in rec['max_abs_diff_rad'].values())
+    # replaying the bag as it is (first copy of set 0, every sample) is not the node's run
+    assert max(rec['full_replay_max_abs_diff_rad'].values()) > 0.0
+
+
+def stamp_k(m):
+    return (m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec) // DT_NS
 
 
 def test_error_against_the_encoders_is_the_held_angle(tmp_path):

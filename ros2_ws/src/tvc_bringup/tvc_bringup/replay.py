@@ -351,32 +351,45 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         rec = _attitude_series(msgs)
         sources = sorted({int(m.source) for _, m in msgs})
         same_filter = all(s in _FILTER_SOURCES for s in sources)
-        missed = np.setdiff1d(replay.stamps, rec.stamps)        # samples the node never estimated
         r = result['recorded'] = {
             'topic': recorded_topic, 'sources': sources, 'from_a_filter': same_filter,
-            'messages': int(len(rec.stamps)), 'missed_by_node': int(len(missed)),
+            'messages': int(len(rec.stamps)),
             'missing_in_bag': int(len(np.setdiff1d(rec.stamps, replay.stamps))),
-            'replayed': 'every IMU sample of the bag'}
+            'replayed': 'every IMU sample of the bag', 'missed_by_node': 0, 'lost_by_recorder': 0,
+            'took_another_copy': 0}
         compared = replay
-        if len(missed) and same_filter:
-            # The node's estimates are one per sample it received (a rejected sample leaves the
-            # filter untouched), so the samples it received are the stamps it estimated.
-            compared, _ = run_estimator(platform, config, imu_msgs, only=set(rec.stamps.tolist()))
-            r['replayed'] = f'the {len(compared.stamps)} IMU samples the node received'
+        reoffered = len(imu_msgs) - len({stamp_ns(m.header) for _, m in imu_msgs})
+        r['reoffered_samples'] = reoffered
+        if same_filter and (reoffered or len(np.setdiff1d(replay.stamps, rec.stamps))):
+            compared, skipped, lost, other_copy = replay_as_received(platform, config, imu_msgs, rec)
+            r['missed_by_node'], r['lost_by_recorder'] = len(skipped), len(lost)
+            r['took_another_copy'] = len(other_copy)
+            if skipped:
+                r['replayed'] = f'the {len(compared.stamps) + len(lost)} IMU samples the node received'
+                r['first_missed_s'] = float((skipped[0] - t0) * 1e-9)
             r['full_replay_max_abs_diff_rad'] = _compare(replay, rec)[0]
-            r['first_missed_s'] = float((missed[0] - t0) * 1e-9)
         r['max_abs_diff_rad'], r['matched'], r['status_differs'], r['first_difference_s'] = _compare(
             compared, rec, t0)
-        r['reproduced'] = bool(same_filter and r['matched'] == len(rec.stamps) == len(compared.stamps)
-                               and r['status_differs'] == 0 and max(r['max_abs_diff_rad'].values()) <= 1e-12)
+        r['reproduced'] = bool(same_filter and r['matched'] == len(rec.stamps) and r['status_differs'] == 0
+                               and max(r['max_abs_diff_rad'].values()) <= 1e-12)
+        notes = []
         if not same_filter:
-            r['note'] = f'the recorded attitude is not an IMU filter\'s (source {sources}): not a determinism check'
-        elif r['missing_in_bag']:
-            r['note'] = ('the bag has estimates without an IMU sample: the recorder missed samples the '
-                         'estimator received (sensor-data QoS is best effort)')
-        elif len(missed):
-            r['note'] = (f'the estimator node missed {len(missed)} of the bag\'s IMU samples (first at '
-                         f't = {r["first_missed_s"]:.2f} s: started late or best-effort QoS)')
+            notes.append(f'the recorded attitude is not an IMU filter\'s (source {sources}): '
+                         'not a determinism check')
+        if r['missing_in_bag']:
+            notes.append(f'{r["missing_in_bag"]} estimates have no IMU sample in the bag: the recorder missed '
+                         'samples the estimator received (sensor-data QoS is best effort)')
+        if r.get('missed_by_node'):
+            notes.append(f'the estimator node missed {r["missed_by_node"]} of the bag\'s IMU samples (first at '
+                         f't = {r["first_missed_s"]:.2f} s; best-effort QoS): the replay skips them too')
+        if r.get('took_another_copy'):
+            notes.append(f'the plant re-offered {reoffered} samples (set 0, until the graph answered); the node '
+                         f'took another copy than the bag\'s first at {r["took_another_copy"]} stamp(s)')
+        if r.get('lost_by_recorder'):
+            notes.append(f'the recorder lost {r["lost_by_recorder"]} of the estimates (e.g. it subscribed '
+                         'after the first ones)')
+        if notes:
+            r['note'] = '; '.join(notes)
         i, j = rec.at(replay.stamps)
         rows['recorded'] = (rec, i, j)
 
@@ -402,21 +415,13 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
     return result
 
 
-def run_estimator(platform: Platform, config: EstimatorConfig, imu_msgs: list[tuple[int, Any]],
-                  only: set[int] | None = None) -> tuple[Series4, AttitudeEstimator]:
-    """The estimates of IMU messages, fed as ``EstimatorNode._on_imu`` does, in recorded order.
-
-    Parameters
-    ----------
-    only : set of int, optional
-        Feed only the samples with these stamps (ns).
-    """
+def run_estimator(platform: Platform, config: EstimatorConfig,
+                  imu_msgs: list[tuple[int, Any]]) -> tuple[Series4, AttitudeEstimator]:
+    """The estimates of IMU messages, fed as ``EstimatorNode._on_imu`` does, in recorded order."""
     estimator = AttitudeEstimator(platform, config)
     stamps, angles, status = [], [], []
     for _, msg in imu_msgs:
         key = stamp_ns(msg.header)
-        if only is not None and key not in only:
-            continue
         gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
         accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z])
         est = estimator.update(stamp_seconds(msg.header), gyro, accel)
@@ -426,6 +431,91 @@ def run_estimator(platform: Platform, config: EstimatorConfig, imu_msgs: list[tu
             status.append(est.status)
     return Series4(np.array(stamps, dtype=np.int64), np.array(angles, dtype=float).reshape(-1, 4),
                    np.array(status, dtype=int)), estimator
+
+
+def replay_as_received(platform: Platform, config: EstimatorConfig, imu_msgs: list[tuple[int, Any]],
+                       rec: Series4) -> tuple[Series4, list[int], list[int], list[int]]:
+    """Replay the IMU samples the estimator node received, told from the estimates it published.
+
+    The node publishes one estimate per accepted sample; a rejected sample
+    (duplicate stamp, out of order, non-finite) leaves the filter untouched.
+    Two things make the bag's samples differ from the node's:
+
+    * the lock-step plant re-offers sensor set 0 until the graph answers, each
+      time read afresh (new noise): the node accepted whichever copy reached it
+      first, which is not necessarily the bag's first; of the samples sharing a
+      recorded stamp, the one that reproduces the recorded estimate is fed;
+    * a sample without a recorded estimate was either missed by the node
+      (best-effort QoS) or processed with its estimate lost by the recorder
+      (e.g. not yet subscribed): it is fed exactly when feeding it, and not
+      skipping it, reproduces the next recorded estimate.
+
+    Greedy, one decision per stamp.
+
+    Returns
+    -------
+    Series4, list of int, list of int, list of int
+        The estimates at recorded stamps; stamps (ns) judged missed by the node;
+        stamps judged processed with the estimate lost; stamps where the node
+        took another copy than the bag's first.
+    """
+    index = {int(s): k for k, s in enumerate(rec.stamps)}
+    by_stamp: dict[int, list[tuple]] = {}
+    for _, m in imu_msgs:
+        by_stamp.setdefault(stamp_ns(m.header), []).append((
+            stamp_seconds(m.header),
+            np.array([m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]),
+            np.array([m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z])))
+    order = list(by_stamp)
+
+    def clone(e: AttitudeEstimator) -> AttitudeEstimator:
+        return copy.deepcopy(e, {id(e.platform): e.platform})
+
+    def same(x, key: int) -> bool:
+        k = index[key]
+        return x is not None and x.status == rec.status[k] and bool(np.all(
+            np.array([x.alpha, x.beta, x.theta, x.phi]) == rec.angles[k]))
+
+    def feed_recorded(e: AttitudeEstimator, key: int):
+        """Feed the copy at ``key`` that reproduces the recorded estimate (else the first).
+
+        Returns the estimator, the estimate and the index of the copy fed.
+        """
+        for c, sample in enumerate(by_stamp[key]):
+            trial = clone(e)
+            x = trial.update(*sample)
+            if same(x, key):
+                return trial, x, c
+        x = e.update(*by_stamp[key][0])
+        return e, x, 0
+
+    def agrees(e: AttitudeEstimator, start: int) -> bool:
+        """Whether ``e`` reproduces the next recorded estimate, skipping unrecorded stamps on the way."""
+        for key in order[start:]:
+            if key in index:
+                return same(feed_recorded(clone(e), key)[1], key)
+        return False
+
+    est = AttitudeEstimator(platform, config)
+    stamps, angles, status, skipped, lost, other_copy = [], [], [], [], [], []
+    for n, key in enumerate(order):
+        if key in index:
+            est, x, c = feed_recorded(est, key)
+            if c:
+                other_copy.append(key)
+            if x is not None:
+                stamps.append(key)
+                angles.append([x.alpha, x.beta, x.theta, x.phi])
+                status.append(x.status)
+            continue
+        trial = clone(est)
+        if trial.update(*by_stamp[key][0]) is not None and agrees(trial, n + 1) and not agrees(est, n + 1):
+            est = trial
+            lost.append(key)
+        else:
+            skipped.append(key)
+    return (Series4(np.array(stamps, dtype=np.int64), np.array(angles, dtype=float).reshape(-1, 4),
+                    np.array(status, dtype=int)), skipped, lost, other_copy)
 
 
 def _compare(replay: Series4, rec: Series4, t0: int | None = None) -> tuple[dict, int, int, float | None]:
