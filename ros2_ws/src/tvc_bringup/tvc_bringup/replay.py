@@ -58,7 +58,7 @@ import csv
 import json
 import math
 import sys
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable
 
@@ -66,6 +66,7 @@ import numpy as np
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from mcap_ros2._dynamic import generate_dynamic
+from rcl_interfaces.msg import ParameterType
 from tvc_bags.reader import BagReader
 from tvc_control.actuator_targets import ActuatorTargets
 from tvc_control.controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
@@ -149,27 +150,27 @@ class Bag:
             raise ReplayError(f'{self.path}: topic {full} holds no messages')
         return full
 
-    def read(self, topic: str) -> list[tuple[int, Any]]:
-        """``(log_time ns, decoded message)`` of a bag topic in recorded order."""
+    def _decoder(self, topic: str) -> Callable[[bytes], Any]:
+        """mcap-ros2-support's decoder of the topic's type, from the schema stored in the bag."""
         if topic not in self._decoders:
             tname = self.reader.topics[topic].type
             if tname not in self._defs:
                 raise ReplayError(f'{self.path}: no schema for {topic} ({tname})')
             self._decoders[topic] = generate_dynamic(tname, self._defs[tname][1])[tname]
-        dec = self._decoders[topic]
-        try:
-            return [(m.log_time, dec(m.data)) for m in self.reader.messages(topics=[topic])]
-        except Exception as exc:  # noqa: BLE001 - a malformed message
-            raise ReplayError(f'{self.path}: cannot decode {topic} ({type(exc).__name__}: {exc})') from None
+        return self._decoders[topic]
+
+    def read(self, topic: str) -> list[tuple[int, Any]]:
+        """``(log_time ns, decoded message)`` of a bag topic in recorded order."""
+        return [(log_time, msg) for _, log_time, msg in self.merged([topic])]
 
     def merged(self, topics: list[str]) -> list[tuple[str, int, Any]]:
         """``(topic, log_time, message)`` of several topics in the bag's order (log time, then file order)."""
-        for t in topics:
-            self.read(t)                                   # builds the decoders, validates
-        out = []
-        for m in self.reader.messages(topics=topics):
-            out.append((m.topic, m.log_time, self._decoders[m.topic](m.data)))
-        return out
+        decoders = {t: self._decoder(t) for t in topics}
+        try:
+            return [(m.topic, m.log_time, decoders[m.topic](m.data)) for m in self.reader.messages(topics=topics)]
+        except Exception as exc:  # noqa: BLE001 - a malformed message or a damaged file
+            raise ReplayError(f'{self.path}: cannot decode {", ".join(topics)} '
+                              f'({type(exc).__name__}: {exc})') from None
 
     def node_parameters(self, node: str) -> dict[str, Any]:
         """Parameters a node declared or set, as ``/parameter_events`` recorded them ({} if none).
@@ -190,16 +191,22 @@ class Bag:
         return values
 
 
+_PARAMETER_FIELDS = {
+    ParameterType.PARAMETER_BOOL: 'bool_value', ParameterType.PARAMETER_INTEGER: 'integer_value',
+    ParameterType.PARAMETER_DOUBLE: 'double_value', ParameterType.PARAMETER_STRING: 'string_value',
+    ParameterType.PARAMETER_BYTE_ARRAY: 'byte_array_value', ParameterType.PARAMETER_BOOL_ARRAY: 'bool_array_value',
+    ParameterType.PARAMETER_INTEGER_ARRAY: 'integer_array_value',
+    ParameterType.PARAMETER_DOUBLE_ARRAY: 'double_array_value',
+    ParameterType.PARAMETER_STRING_ARRAY: 'string_array_value'}
+
+
 def parameter_value(v: Any) -> Any:
-    """The Python value of an ``rcl_interfaces/ParameterValue`` (None when unset)."""
-    getters = {1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
-               5: 'byte_array_value', 6: 'bool_array_value', 7: 'integer_array_value',
-               8: 'double_array_value', 9: 'string_array_value'}
-    name = getters.get(v.type)
+    """The Python value of an ``rcl_interfaces/ParameterValue`` (None when not set)."""
+    name = _PARAMETER_FIELDS.get(v.type)
     if name is None:
         return None
     value = getattr(v, name)
-    return list(value) if v.type >= 5 else value
+    return list(value) if name.endswith('_array_value') else value
 
 
 def stamp_ns(header: Any) -> int:
@@ -255,7 +262,7 @@ class Series4:
 
     stamps: np.ndarray                      # int64 ns
     angles: np.ndarray                      # (n, 4) rad
-    status: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    status: np.ndarray                      # Attitude STATUS_* flags
 
     def at(self, stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices into ``stamps`` and into this series of the equal stamps."""
@@ -282,7 +289,8 @@ def _encoder_series(msgs: list[tuple[int, Any]]) -> Series4:
         if e is not None:
             stamps.append(stamp_ns(m.header))
             ang.append([e.alpha, e.beta, e.theta, e.phi])
-    return Series4(np.array(stamps, dtype=np.int64), np.array(ang, dtype=float).reshape(-1, 4))
+    return Series4(np.array(stamps, dtype=np.int64), np.array(ang, dtype=float).reshape(-1, 4),
+                   np.full(len(stamps), Attitude.STATUS_CALIBRATED))
 
 
 def angle_errors(est: np.ndarray, ref: np.ndarray) -> dict[str, dict[str, float]]:
@@ -625,7 +633,7 @@ class ControllerReplica:
         self.setpoint, self.setpoint_invalid = msg, ''
 
     def on_attitude(self, msg, now: float | None) -> Demand:
-        """The demand for one attitude; ``now`` is the node clock, s (the bag's log time)."""
+        """The demand for one attitude; ``now`` is the node clock, s (see :func:`replay_controller`)."""
         stamp = stamp_seconds(msg.header)
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
         if not all(math.isfinite(v) for v in values):
@@ -915,10 +923,16 @@ def _write_json(path: Path, result: dict) -> None:
     path.write_text(json.dumps({k: v for k, v in result.items() if not k.startswith('_')}, indent=2) + '\n')
 
 
-def _figure_estimator(result: dict, c: dict, path: Path) -> None:
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend (imported on first use: the text report needs none)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    return plt
+
+
+def _figure_estimator(result: dict, c: dict, path: Path) -> None:
+    plt = _pyplot()
     fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     labels = {'encoders': 'Encoders', 'ground_truth': 'Sim (ground truth)', 'recorded': 'Recorded estimate'}
     for ax, a in zip(axs, ('alpha', 'beta')):
@@ -938,9 +952,7 @@ def _figure_estimator(result: dict, c: dict, path: Path) -> None:
 
 
 def _figure_controller(c: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     for i, ax in enumerate(axs):
         ax.plot(c['t_s'], c[f'recorded_output_{i + 1}'], label='Recorded')
