@@ -157,6 +157,22 @@ def test_profile_not_continuing_the_spool_is_resynchronised(emulator):
     assert emu._valves[0].state(emu.t) == pytest.approx((round(0.15 / STEP) * STEP, 0.0))
 
 
+def test_profile_that_would_make_the_spool_jump_is_resynchronised(emulator):
+    """n = 0 with a target away from the spool: executing it literally would jump 50 steps."""
+    emu, port = emulator()
+    emu.tick()
+    sample = read_frames(port)[-1]
+    jump = p.ValveFrame(1, p.FLAG_REPLY_VALID, sample.seq, sample.t_us,
+                        (p.ValveProfile(50, 0, 0, ()), p.NULL_PROFILE))
+    port.write(p.encode_valve(jump))
+    port.flush()
+    t0 = emu.t
+    emu.tick()
+    assert emu.stats.resynchronised == 1
+    assert emu._valves[0].state(t0 + 1e-3)[0] < 5 * STEP        # moving there, within the limits
+    assert emu._valves[0].state(t0 + 0.1) == pytest.approx((50 * STEP, 0.0))
+
+
 def test_drop_and_corruption_faults_are_seen_by_the_decoder(emulator):
     emu, port = emulator(drop_probability=0.1, corrupt_probability=0.002, seed=3)
     dec = StreamDecoder(accept=(p.SensorFrame,))

@@ -277,19 +277,32 @@ class DaqEmulator:
                or any(abs(a) > a_max for _, a in w.segments) for w in f.valves):
             self.stats.rejected_commands += 1
             return False
-        step = self.valve.step_angle
         for sched, wire in zip(self._valves, f.valves):
             _, _, target, durations, accelerations = from_wire(wire, self.valve)
             pos, vel = sched.state(start)
-            if (abs(wire.start * step - pos) > START_TOLERANCE_STEPS * step
-                    or abs(wire.start_velocity * step - vel) > START_TOLERANCE_STEPS_PER_S * step):
+            motion = SpoolMotion(pos, vel, target, durations, accelerations)   # from its own state
+            if self._consistent(wire, pos, vel, motion):
+                sched.command(start, motion)
+            else:
                 self.stats.resynchronised += 1
                 sched.retarget(start, target)
-            else:                              # the profile runs from the spool's own state
-                sched.command(start, SpoolMotion(pos, vel, target, durations, accelerations))
         self.stats.commands += 1
         self._accepted(f, null=False)
         return True
+
+    def _consistent(self, wire: p.ValveProfile, pos: float, vel: float, motion: SpoolMotion) -> bool:
+        """Whether a profile continues the spool's motion and ends at rest on its target.
+
+        Its start must match the spool's state, and its segments, run from that
+        state, must end within the same tolerances at rest on ``target``
+        (docs/PROTOCOL.md 4.1); otherwise executing it would make the spool jump.
+        """
+        step = self.valve.step_angle
+        tol_p, tol_v = START_TOLERANCE_STEPS * step, START_TOLERANCE_STEPS_PER_S * step
+        end = motion.duration()
+        end_pos, end_vel = motion.state(np.nextafter(end, 0.0)) if end > 0.0 else (pos, vel)
+        return (abs(wire.start * step - pos) <= tol_p and abs(wire.start_velocity * step - vel) <= tol_v
+                and abs(end_pos - motion.target_angle) <= tol_p and abs(end_vel) <= tol_v)
 
     def _accepted(self, f: p.ValveFrame, null: bool) -> None:
         self._last_cmd_seq = f.seq
