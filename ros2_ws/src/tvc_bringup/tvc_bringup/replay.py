@@ -57,6 +57,7 @@ import copy
 import csv
 import json
 import math
+import os
 import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -958,7 +959,9 @@ def _figure_controller(c: dict, path: Path) -> None:
         ax.plot(c['t_s'], c[f'recorded_output_{i + 1}'], label='Recorded')
         ax.plot(c['t_s'], c[f'replay_output_{i + 1}'], '--', label='Replay (bag order)')
         ax.plot(c['t_s'], c[f'replay_output_{i + 1}'] - c[f'recorded_output_{i + 1}'], ':',
-                label='Replay - recorded')
+                label='Replay (bag order) - recorded')
+        ax.plot(c['t_s'], c[f'resolved_output_{i + 1}'] - c[f'recorded_output_{i + 1}'], '-', lw=0.8,
+                label='Replay (setpoint resolved) - recorded')
         ax.set_ylabel(f'HA{i + 1} output [units]')
         ax.grid(True)
         ax.legend(loc='best', fontsize=8)
@@ -1076,10 +1079,9 @@ def main(args: list[str] | None = None) -> int:
         if a.output:
             paths = write(result, Path(a.output))
             print(f'wrote {", ".join(p.name for p in paths)} to {a.output}')
-    except ReplayError as exc:
-        print(f'replay: error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
+    except BrokenPipeError:            # the reader of stdout went away (| head): not an error
+        sys.stdout = open(os.devnull, 'w')
+    except (ReplayError, OSError) as exc:
         print(f'replay: error: {exc}', file=sys.stderr)
         return 2
     return 0
