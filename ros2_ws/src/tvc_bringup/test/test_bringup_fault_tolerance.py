@@ -2,15 +2,18 @@
 
 The simulation graph runs as separate processes (:class:`tvc_bringup.launcher.Graph`)
 on the test's private DDS domain; an in-process observer node subscribes the
-plant's ground truth, the demands and the commands.  A node of the control
-chain is killed (SIGKILL) while the circle is being tracked, and
+plant's ground truth, the demands, the commands and ``/rosout``.  A node of
+the control chain (lock-step: the controller, then the planner, then the
+encoders; real time: the controller) is killed (SIGKILL) while the circle is
+being tracked, and
 
 * the ground-truth spool angles of both valves are at the null (theta_V = 0)
   within two periods of sim time after the last valid command stopped
   applying: the last valid command answers set k-1 and governs the spool over
   [t_{k-1}, t_k]; the spools must rest at null from t_k + 2 T on, for every
   set until the node is back (the plant's fail-safe: lock-step command
-  timeout, real-time watchdog);
+  timeout, real-time watchdog).  t_k is the set the plant reports unanswered
+  (its /rosout warning), cross-checked against the last command observed;
 * after a restart, control resumes: OK demands and non-null commands answer
   new sets, and the spools leave the null;
 * the run's bag records the event: the plant's ``missed`` counter on
@@ -144,17 +147,17 @@ def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_
                       and obs.latest() >= killed_at + 8 * PERIOD_NS, timeout=WALL), \
         f'the plant did not step on (or did not report the missing commands) after {name} was killed'
     first_missed = obs.missed_steps[reported] * PERIOD_NS   # t_k: the first set without a command
-    last = obs.last_command()
+    last = max(k for k in obs.commands if k < first_missed)
     # The last valid command answered set k-1.  The observer saw the commands up to there, but for
     # the one a SIGKILLed planner had in flight (the plant may have got it, this reader not).
-    assert first_missed - 2 * PERIOD_NS <= last <= first_missed - PERIOD_NS, (last, first_missed)
+    assert last >= first_missed - 2 * PERIOD_NS, (last, first_missed)
     now = obs.latest()
     assert now >= first_missed + 2 * PERIOD_NS
     not_null = obs.null_from(first_missed + 2 * PERIOD_NS, now)
     assert not not_null, (f'{name} killed: spools not at null within two periods after the last valid '
                           f'command (first set without one: {first_missed * 1e-9:.3f} s): {not_null[:5]}')
-    # no command answered any set after the kill
-    assert not [k for k in obs.commands if k >= first_missed]
+    # nothing but null commands (the controller's stale-feedback watchdog) answered a set after the kill
+    assert not [k for k, c in obs.commands.items() if k >= first_missed and not c.null]
 
     graph.restart(name)
     restarted_at = obs.latest()
@@ -197,7 +200,7 @@ def _bag_events(bag) -> tuple[list[int], list[str]]:
     return missed, warnings
 
 
-def test_lockstep_controller_and_planner_killed_and_restarted(graph_factory, node_factory, executor, tmp_path):
+def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_factory, node_factory, executor, tmp_path):
     bag = tmp_path / 'fault_bag'
     graph = graph_factory([*CIRCLE, 'mode:=lockstep', 'plant.command_timeout:=0.2',
                            'record:=true', f'bag:={bag}'])
@@ -208,8 +211,11 @@ def test_lockstep_controller_and_planner_killed_and_restarted(graph_factory, nod
     events['controller'] = _kill_and_restart(graph, executor, obs, 'controller', circle_ns + 30 * PERIOD_NS)
     events['planner'] = _kill_and_restart(graph, executor, obs, 'planner',
                                           events['controller']['recovered'] + 25 * PERIOD_NS)
+    # the attitude source: the controller's watchdog answers with null demands after stale_periods
+    events['encoders'] = _kill_and_restart(graph, executor, obs, 'encoders',
+                                           events['planner']['recovered'] + 25 * PERIOD_NS)
     # run on a little, so that the recorder has the recovery before it is stopped
-    assert spin_until(executor, lambda: obs.latest() >= events['planner']['recovered'] + 25 * PERIOD_NS,
+    assert spin_until(executor, lambda: obs.latest() >= events['encoders']['recovered'] + 25 * PERIOD_NS,
                       timeout=WALL)
     end = obs.latest()
     spin_for(executor, 1.0)
@@ -250,10 +256,11 @@ def test_realtime_watchdog_nulls_the_valves(graph_factory, node_factory, executo
     assert spin_until(executor, lambda: obs.latest() >= obs.last_command() + 10 * PERIOD_NS
                       and time.monotonic() - t0 > 0.5, timeout=WALL)
     last = obs.last_command()
-    # the last command governs [t_c, t_c + T]; the watchdog sends the valves to null after
-    # `watchdog` periods without one; they rest at null within two periods after that
+    # The last command governs [t_c, t_c + T]; the watchdog gives up after `watchdog` periods without
+    # one and sends the valves to null from there: they rest at null two periods after the last
+    # valid command, as in lock-step.  (The planner is alive: the observer has its last command.)
     first_missed = last + PERIOD_NS
-    null_by = first_missed + (watchdog - 1) * PERIOD_NS + 2 * PERIOD_NS
+    null_by = first_missed + 2 * PERIOD_NS
     not_null = obs.null_from(null_by, obs.latest())
     assert not not_null, f'spools off null after the watchdog: {not_null[:5]}'
     graph.restart('controller')
