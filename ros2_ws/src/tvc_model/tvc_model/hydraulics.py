@@ -22,21 +22,26 @@ Orifice-area curve (fig. 4.5 is not in the text; built from the geometry):
   ``h = R (u + theta_g)`` and the closing one ``h = R (u - theta_g)`` with
   ``theta_g = theta_V + valve.null_offset`` the angle from the geometric centre.
 * Metered fraction: the area is ``f A_seg`` with ``f = hydraulics.port_area_factor``
-  = 0.4.  The full segment passes 0.51 m/s (24 l/min) at full stroke and no
-  load, more than the vane pump (app. B, Eaton V10-1P3, about 11 l/min at the
-  6-pole motor's speed) can give at the 0.5 bar supply drop the thesis
-  measured at maximum actuator speed (sec. 4.3); and with it the thesis's
-  decentralized P loop (kp = 1e5 per m, 0.072 deg per unit, 50 Hz, sec. 5.2)
-  is unstable (bang-bang between the valve limits) even with no load, while
-  the thesis reports it stable with about 50 % valve output (sec. 6.1).  The
-  thesis's Cd = 0.35 was fitted with its own area curve; f = 0.4 brings the
-  full-stroke flow to 10.4 l/min (0.22 m/s), inside the pump's delivery, and
-  makes the circle of sec. 6.1.3 track within about 1 mm at about 33 % rms
-  valve output with load 1.  ``f`` and ``Cd`` only appear as a product.
+  = 0.2.  The full segment passes 0.51 m/s (24 l/min) at full stroke and no
+  load, twice what the vane pump (app. B, Eaton V10-1P3, about 11 l/min at the
+  6-pole motor's speed) delivers for both actuators, whereas the thesis
+  measured only a 0.5 bar supply drop at maximum actuator speed (sec. 4.3);
+  with it the thesis's decentralized P loop (kp = 1e5 per m, 0.072 deg per
+  unit, 50 Hz, sec. 5.2) chatters between the valve limits even with no load,
+  while the thesis reports it stable.  The thesis's Cd = 0.35 was fitted with
+  its own area curve (fig. 4.5, not in the text); ``f`` and ``Cd`` only appear
+  as a product.  f = 0.2 makes both actuators at full stroke draw the pump's
+  delivery (2 x 5.3 l/min, 0.11 m/s each).  A sweep of f in the offline loop
+  of tvc_control/bench/bench_control_circle.py (P, kp = 1e5, encoders,
+  stepper planner, load 1, second lap of the 10 deg circle) gave the maximum
+  tracking error 3.1 / 1.0 / 0.88 / 0.83 / 1.1 / 2.4 deg for
+  f = 0.1 / 0.15 / 0.2 / 0.25 / 0.3 / 0.4 (saturated periods 100 / 5 / 0 / 0 /
+  7 / 57): 0.2 sits in the stable band, and leaves the 1.5x faster 15 deg circle
+  near saturation, where the thesis sees HA1 saturate with load 2 (sec. 6.4).
 * Leakage: every orifice has the constant area ``hydraulics.leakage_area``
   added (the radial clearance between spool and bore around the port rim), so
-  no area is ever zero (sec. 4.2).  0.18 mm^2 equals a 6 um clearance along
-  the 30 mm rim of a 9.5 mm port; the centre leakage is 0.33 l/min per valve.
+  no area is ever zero (sec. 4.2).  0.091 mm^2 equals a 3 um clearance along
+  the 30 mm rim of a 9.5 mm port; the centre leakage is 0.17 l/min per valve.
 
 Why those numbers.  Zero no-load speed needs ``p_A A_e = p_B A_c`` with no
 flow into either chamber, i.e. ``(A14 / A43)^2 = A_c / A_e`` (eq. 4.2-4.6 at
@@ -48,8 +53,9 @@ underlap of 3.2 deg, whose 5.5 mm chord at the centre makes the flow gain
 around the null large.  The other branch is a small underlap with leakage:
 one micro-step (0.072 deg = 20 um of edge travel, chord 0.87 mm), and then
 the leakage above puts the null at -0.0800 deg (:meth:`ValveHydraulics.null_flow_angle`
-reports what the curve gives).  No-load speeds: 4.8 mm/s at 1 deg, 31 mm/s at
-3.6 deg, 85 mm/s at 7.2 deg, 0.22 m/s at 14.4 deg.
+reports what the curve gives; the leakage scales with ``f`` to keep it).
+No-load speeds: 2.4 mm/s at 1 deg, 16 mm/s at 3.6 deg, 43 mm/s at 7.2 deg,
+0.11 m/s at 14.4 deg.
 
 Pressures are gauge; the tank is at ``hydraulics.tank_pressure`` (0) and the
 supply constant at 15 bar (sec. 4.3).  No chamber pressure goes below the oil's

@@ -69,8 +69,8 @@ hydraulics:                          # ch. 4
   # 30 mm port rim) is the value that then puts the no-load null at -0.08 deg
   # from the centre (sec. 4.2).
   underlap: 1.2566370614359172e-3    # rad of spool at each metering edge
-  port_area_factor: 0.4              # metered fraction of the geometric segment
-  leakage_area: 1.8237e-7            # m^2 added to every orifice (never zero)
+  port_area_factor: 0.2              # metered fraction of the geometric segment
+  leakage_area: 9.1185e-8            # m^2 added to every orifice (never zero)
   # compressible fluid model only
   bulk_modulus: 1.0e+9                # Pa, effective (oil with some entrained air and hose compliance)
   hose_volume: 2.0e-5                # m^3 per chamber line (about 1 m of 5 mm bore hose)

@@ -50,7 +50,7 @@ def test_energy_balance_over_a_driven_run(platform, joint):
     times = np.arange(0.0, 1.0, dt)
 
     def spool(t0):
-        return lambda t: 0.15 * np.vstack([np.sin(9.0 * (t0 + np.atleast_1d(t))),
+        return lambda t: 0.25 * np.vstack([np.sin(9.0 * (t0 + np.atleast_1d(t))),
                                            np.cos(7.0 * (t0 + np.atleast_1d(t)))])
     s = model.state
     e0 = s.kinetic_energy + s.potential_energy
