@@ -164,3 +164,17 @@ def test_workspace_boundary_is_at_a_stroke_limit(kin):
     # the thesis's two-point and circle setpoints lie inside (fig. 6.7, 6.14)
     for th, ph in ((15.0, 0.0), (15.0, 90.0), (10.0, 45.0), (10.0, 225.0)):
         assert kin.within_stroke(kin.lengths_for(math.radians(th), math.radians(ph)))
+
+
+def test_steady_tracking_error_excludes_the_settling_after_a_step():
+    from types import SimpleNamespace
+    from tvc_bags.metrics import SETTLE_TIME, steady_mask
+    t = np.arange(0.0, 4.0, 0.02)
+    theta = np.where(t >= 2.0, math.radians(10.0), 0.0)     # the circle's jump from the vertical
+    phi = np.where(t >= 2.0, math.pi * (t - 2.0), 0.0)       # then 0.63 deg per period: no jump
+    s = SimpleNamespace(data={'attitude/setpoint': {'theta': theta, 'phi': phi}},
+                        t={'attitude/setpoint': t})
+    keep = steady_mask(s, t)
+    excluded = t[~keep]
+    assert excluded.min() == pytest.approx(2.0) and excluded.max() == pytest.approx(2.0 + SETTLE_TIME - 0.02)
+    assert keep[t < 2.0].all() and keep[t >= 2.0 + SETTLE_TIME].all()

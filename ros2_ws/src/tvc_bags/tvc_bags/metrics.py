@@ -62,6 +62,27 @@ def tracking_error(s: Series, source: str = 'attitude') -> tuple[np.ndarray, np.
     return t[ok], axis_angle(z_des, z)
 
 
+SETPOINT_JUMP = math.radians(2.0)   # rad between consecutive setpoints: a step, not a trajectory
+SETTLE_TIME = 0.5                     # s after a step excluded from the steady tracking error
+
+
+def steady_mask(s: Series, t: np.ndarray) -> np.ndarray:
+    """Samples at ``t`` not within SETTLE_TIME after a setpoint step (a jump > SETPOINT_JUMP).
+
+    The thesis's trajectories start with a step (the circle jumps from the
+    vertical to theta = 10 deg); the error right after it measures the step
+    response, not how the trajectory is tracked.
+    """
+    sp = s.data['attitude/setpoint']
+    ts = s.t['attitude/setpoint']
+    z = axes(sp['theta'], sp['phi'])
+    jumps = ts[1:][axis_angle(z[1:], z[:-1]) > SETPOINT_JUMP]
+    keep = np.ones(len(t), bool)
+    for tj in jumps:
+        keep &= ~((t >= tj) & (t < tj + SETTLE_TIME))
+    return keep
+
+
 def matched_stamps(s: Series) -> tuple[np.ndarray, np.ndarray]:
     """Indices into ``attitude`` and ``sim/ground_truth`` of the samples with equal stamps."""
     if not (s.has('attitude') and s.has('sim/ground_truth')):
@@ -99,6 +120,10 @@ def compute_metrics(s: Series) -> dict:
         te = tracking_error(s, source)
         if te is not None and len(te[1]):
             m[f'{name}_deg'] = _stats(te[1], deg)
+            steady = steady_mask(s, te[0])
+            if np.any(steady):
+                m[f'{name}_steady_deg'] = _stats(te[1][steady], deg)
+                m[f'{name}_steady_max_time_s'] = float(te[0][steady][np.argmax(te[1][steady])])
     ee = estimation_error(s)
     if ee is not None:
         m['estimation_error_deg'] = _stats(ee[1], deg)
@@ -134,6 +159,8 @@ def format_table(m: dict) -> str:
     rows = [('duration', f'{m["duration_s"]:.3f} s')]
     for key, label in (('tracking_error_deg', 'attitude tracking error'),
                        ('tracking_error_truth_deg', 'true tracking error'),
+                       ('tracking_error_steady_deg', 'tracking error after steps'),
+                       ('tracking_error_truth_steady_deg', 'true tracking error after steps'),
                        ('estimation_error_deg', 'estimation error (axis)'),
                        ('estimation_alpha_error_deg', 'estimation error alpha'),
                        ('estimation_beta_error_deg', 'estimation error beta')):
