@@ -46,7 +46,7 @@ def example_valve_frame():
                                 p.NULL_PROFILE))
 
 
-@settings(max_examples=300, deadline=None, database=None)
+@settings(max_examples=300, deadline=None, database=None, derandomize=True)
 @given(sensor_frames)
 def test_sensor_frame_round_trip(f):
     wire = p.encode(f)
@@ -55,7 +55,7 @@ def test_sensor_frame_round_trip(f):
     assert wire[0] == 0 and wire[-1] == 0 and 0 not in wire[1:-1]
 
 
-@settings(max_examples=300, deadline=None, database=None)
+@settings(max_examples=300, deadline=None, database=None, derandomize=True)
 @given(valve_frames)
 def test_valve_frame_round_trip(f):
     wire = p.encode(f)

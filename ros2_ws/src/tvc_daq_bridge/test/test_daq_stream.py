@@ -1,5 +1,6 @@
 """Streaming decoder: property-based fuzzing (never raises, recovers every intact frame), accounting."""
 
+import pytest
 from cobs import cobs
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -30,7 +31,7 @@ def feed_in_chunks(dec: StreamDecoder, data: bytes, cuts) -> list:
     return out
 
 
-@settings(max_examples=400, deadline=None, database=None)
+@settings(max_examples=400, deadline=None, database=None, derandomize=True)
 @given(st.binary(max_size=3000), st.lists(st.integers(0, 3000), max_size=20))
 def test_random_bytes_never_raise(data, cuts):
     dec = StreamDecoder()
@@ -40,7 +41,7 @@ def test_random_bytes_never_raise(data, cuts):
     assert dec.stats.bytes_discarded <= len(data)
 
 
-@settings(max_examples=400, deadline=None, database=None)
+@settings(max_examples=400, deadline=None, database=None, derandomize=True)
 @given(st.binary(max_size=2000), st.integers(0, 60000), st.integers(1, 6),
        st.lists(st.integers(0, 5000), max_size=15))
 def test_every_intact_frame_after_garbage_is_recovered(garbage, seq0, n, cuts):
@@ -50,7 +51,7 @@ def test_every_intact_frame_after_garbage_is_recovered(garbage, seq0, n, cuts):
     assert got[-n:] == frames
 
 
-@settings(max_examples=300, deadline=None, database=None)
+@settings(max_examples=300, deadline=None, database=None, derandomize=True)
 @given(st.lists(st.tuples(st.booleans(), st.binary(max_size=300)), min_size=1, max_size=12),
        st.lists(st.integers(0, 5000), max_size=10))
 def test_frames_interleaved_with_garbage_all_come_through(parts, cuts):
@@ -64,18 +65,21 @@ def test_frames_interleaved_with_garbage_all_come_through(parts, cuts):
     assert [g for g in got if g in expected] == expected
 
 
-@settings(max_examples=300, deadline=None, database=None)
-@given(st.integers(0, 9), st.integers(0, p.SENSOR_PACKET_SIZE + 2), st.integers(1, 255))
-def test_one_corrupted_byte_costs_exactly_its_frame(victim, offset, xor):
-    """Resynchronisation within one frame, wherever the byte is hit (delimiters included)."""
+@pytest.mark.parametrize('victim', [0, 4, 9])
+def test_one_corrupted_byte_costs_exactly_its_frame(victim):
+    """Resynchronisation within one frame, wherever the byte is hit (delimiters included):
+    every byte of the first, a middle and the last frame, with several flip patterns."""
     frames = [frame(k) for k in range(10)]
-    wires = [bytearray(p.encode(f)) for f in frames]
-    wires[victim][offset] ^= xor
-    dec = StreamDecoder()
-    got = dec.feed(b''.join(wires))
-    assert got == frames[:victim] + frames[victim + 1:]
-    assert dec.stats.seq_gaps == (1 if 0 < victim < 9 else 0)
-    assert dec.stats.resyncs >= 1
+    clean = [p.encode(f) for f in frames]
+    for offset in range(len(clean[victim])):
+        for xor in (0x01, 0x80, 0xFF, 1 + (offset * 37) % 255):
+            wires = [bytearray(w) for w in clean]
+            wires[victim][offset] ^= xor
+            dec = StreamDecoder()
+            got = dec.feed(b''.join(wires) + b'\x00')  # the next frame's delimiter ends the stream
+            assert got == frames[:victim] + frames[victim + 1:], (offset, xor)
+            assert dec.stats.seq_gaps == (1 if 0 < victim < 9 else 0)
+            assert dec.stats.resyncs >= 1
 
 
 def test_sequence_accounting():

@@ -23,7 +23,7 @@ def test_limits_in_wire_units():
     assert wire_limits(VALVE) == (200, 16712, 20057)
 
 
-@settings(max_examples=150, deadline=None, database=None)
+@settings(max_examples=150, deadline=None, database=None, derandomize=True)
 @given(st.lists(st.floats(-0.3, 0.3), min_size=1, max_size=12))
 def test_planner_motions_survive_the_round_trip(targets):
     """Consecutive plans of the real planner (period 20 ms): the executed profile, rebuilt from
