@@ -143,22 +143,26 @@ def test_unstable_runs_are_flagged():
     short = ev.figures(_series(np.ones(150)), sc, ev.Result(None))
     assert 'run ended at 2.98 s' in short.reason
     assert 'exit status 1' in ev.figures(_series(np.ones(n)), sc, ev.Result(None, exit_code=1)).reason
-    assert 'missed' in ev.figures(_series(np.ones(n)), sc, ev.Result(None, missed_commands=4)).reason
+    invalid = ev.figures(_series(np.ones(n)), sc, ev.Result(None, missed_commands=4))
+    assert (invalid.unstable, invalid.invalid, invalid.status) == (False, 'the plant missed 4 commands',
+                                                                   'INVALID: the plant missed 4 commands')
     assert not ev.figures(_series(np.ones(n)), sc, ev.Result(None)).unstable
 
 
 def test_ranking_best_first_unstable_last(tmp_path):
-    def res(name, err, reason=''):
-        return ev.Result(ev.Configuration(name, 'p', {'p.kp': 1.0}), max_attitude_error_deg=err, reason=reason)
+    def res(name, err, reason='', invalid=''):
+        return ev.Result(ev.Configuration(name, 'p', {'p.kp': 1.0}), max_attitude_error_deg=err, reason=reason,
+                         invalid=invalid)
     ranked = ev.rank([res('c', 2.0), res('x', 0.1, 'end-stop hits'), res('a', 3.0), res('n', math.nan),
-                      res('b', 1.0)])
-    assert [r.config.name for r in ranked] == ['b', 'c', 'a', 'n', 'x']
+                      res('b', 1.0), res('m', 0.5, invalid='missed')])
+    assert [r.config.name for r in ranked] == ['b', 'c', 'a', 'n', 'm', 'x']
     table = ev.format_table(ranked)
     assert table.splitlines()[2].split()[:2] == ['1', 'b'] and 'UNSTABLE: end-stop hits' in table
     ev.write_csv(ranked, tmp_path / 'r.csv')
     rows = list(csv.DictReader((tmp_path / 'r.csv').open()))
-    assert [r['name'] for r in rows] == ['b', 'c', 'a', 'n', 'x']
+    assert [r['name'] for r in rows] == ['b', 'c', 'a', 'n', 'm', 'x']
     assert rows[0]['parameters'] == 'p.kp=1.0' and rows[-1]['unstable'] == 'True'
+    assert (rows[-2]['unstable'], rows[-2]['invalid']) == ('False', 'True')
 
 
 def test_two_configurations_end_to_end(tmp_path, ros_domain, monkeypatch, capsys):

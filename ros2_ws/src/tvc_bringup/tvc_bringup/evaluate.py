@@ -34,8 +34,12 @@ controller):
 * end-stop hits: an actuator arriving at a stroke end (ground truth), whole run;
 * unstable: end-stop hits, a non-finite value, a diverging error (the maximum
   over the last third of the window more than ``DIVERGENCE_GROWTH`` times that
-  over the first third and above ``DIVERGENCE_FLOOR_DEG``), or a failed run
-  (graph exit status, run cut short, commands missed by the plant).
+  over the first third and above ``DIVERGENCE_FLOOR_DEG``), or a plant failure
+  (graph exit status, run cut short, unreadable bag);
+* invalid: the plant missed commands (its lock-step timeout: a loop that did
+  not answer in time, e.g. on an overloaded machine), so the run is not the
+  controller's alone.  The runs use ``plant.command_timeout:=10.0`` (wall s)
+  by default for that reason.
 
 No rclpy here: the progress bar's clock comes from
 :class:`tvc_bringup.clock_watch_node.ClockWatch`.
@@ -72,15 +76,16 @@ CONFIG_KEYS = {'name', 'controller', 'parameters', 'description'}
 #: launch arguments the configurations or this command set (not the user)
 RESERVED = ('controller', 'mode', 'record', 'bag')
 #: plant.start_timeout: wall s the lock-step plant re-offers set 0 while the nodes start (a loaded machine)
+#: plant.command_timeout: wall s it waits for each step's command before the fail-safe null
 DEFAULT_ARGUMENTS = ('trajectory:=circle', 'joint:=gimbaled', 'load:=load1', 'trajectory.cycles:=0',
-                     'plant.start_timeout:=60.0')
+                     'plant.start_timeout:=60.0', 'plant.command_timeout:=10.0')
 SETTLE = 2.0          # s of motion excluded from the figures (one lap of the circle, sec. 6.1.3)
 WINDOW = 2.0          # s evaluated after that when no duration is given (the second lap)
 DIVERGENCE_GROWTH = 2.0
 DIVERGENCE_FLOOR_DEG = 2.0
 COLUMNS = ('rank', 'name', 'controller', 'parameters', 'max_attitude_error_deg', 'rms_attitude_error_deg',
            'max_length_error_mm', 'saturation_time_s', 'end_stop_hits', 'missed_commands', 'unstable',
-           'reason', 'exit_code', 'bag')
+           'invalid', 'reason', 'exit_code', 'bag')
 
 
 class ConfigError(ValueError):
@@ -240,12 +245,18 @@ class Result:
     end_stop_hits: int = 0
     missed_commands: int = 0
     reason: str = ''          # why the run is flagged unstable; '' = stable
+    invalid: str = ''         # why the run does not measure the controller alone; '' = valid
     exit_code: int = 0
     bag: str = ''
 
     @property
     def unstable(self) -> bool:
         return bool(self.reason)
+
+    @property
+    def status(self) -> str:
+        return '; '.join([*([f'UNSTABLE: {self.reason}'] if self.reason else []),
+                          *([f'INVALID: {self.invalid}'] if self.invalid else [])]) or 'ok'
 
 
 def _plant_missed(bag: str | Path) -> int:
@@ -301,7 +312,7 @@ def figures(s: Series, sc: Scenario, result: Result) -> Result:
         result.max_length_error_mm = float(np.max(np.abs(d['length_error'][dw])) * 1e3)
         result.saturation_time_s = float(np.sum(np.any(d['saturated'][dw].astype(bool), axis=1)) * period(td))
     if result.missed_commands:
-        reasons.append(f'plant failure: {result.missed_commands} commands missed')
+        result.invalid = f'the plant missed {result.missed_commands} commands'
     if result.exit_code:
         reasons.append(f'plant failure: graph exit status {result.exit_code}')
     result.reason = '; '.join(reasons)
@@ -309,10 +320,10 @@ def figures(s: Series, sc: Scenario, result: Result) -> Result:
 
 
 def rank(results: list[Result]) -> list[Result]:
-    """Stable runs first, each group by ascending max attitude error (NaN last), then by name."""
+    """Stable valid runs first, then invalid, then unstable; each by ascending max attitude error (NaN last)."""
     def key(r: Result):
         err = r.max_attitude_error_deg
-        return (r.unstable, math.isnan(err), err if not math.isnan(err) else 0.0, r.config.name)
+        return (r.unstable, bool(r.invalid), math.isnan(err), err if not math.isnan(err) else 0.0, r.config.name)
     return sorted(results, key=key)
 
 
@@ -326,7 +337,8 @@ def rows(ranked: list[Result]) -> list[dict[str, Any]]:
                     'rms_attitude_error_deg': r.rms_attitude_error_deg,
                     'max_length_error_mm': r.max_length_error_mm, 'saturation_time_s': r.saturation_time_s,
                     'end_stop_hits': r.end_stop_hits, 'missed_commands': r.missed_commands,
-                    'unstable': r.unstable, 'reason': r.reason, 'exit_code': r.exit_code, 'bag': r.bag})
+                    'unstable': r.unstable, 'invalid': bool(r.invalid),
+                    'reason': '; '.join(x for x in (r.reason, r.invalid) if x), 'status': r.status, 'exit_code': r.exit_code, 'bag': r.bag})
     return out
 
 
@@ -339,7 +351,7 @@ def format_table(ranked: list[Result], sc: Scenario | None = None) -> str:
         body.append((str(row['rank']), row['name'], row['controller'],
                      f'{row["max_attitude_error_deg"]:.3f} deg', f'{row["rms_attitude_error_deg"]:.3f} deg',
                      f'{row["max_length_error_mm"]:.2f} mm', f'{row["saturation_time_s"]:.2f} s',
-                     str(row['end_stop_hits']), f'UNSTABLE: {row["reason"]}' if row['unstable'] else 'ok'))
+                     str(row['end_stop_hits']), row['status']))
     widths = [max(len(r[i]) for r in (head, *body)) for i in range(len(head))]
     lines = ['  '.join(c.ljust(w) if i in (1, 2, 8) else c.rjust(w) for i, (c, w) in
                        enumerate(zip(r, widths))).rstrip() for r in (head, *body)]
@@ -355,7 +367,7 @@ def write_csv(ranked: list[Result], path: str | Path) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open('w', newline='') as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction='ignore')
         w.writeheader()
         w.writerows(rows(ranked))
 
