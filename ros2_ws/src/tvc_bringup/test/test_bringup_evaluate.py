@@ -82,6 +82,8 @@ def test_scenario_defaults_and_reserved_arguments():
                        (['joint:=ball'], 'joint'), (['duration:=3.0'], 'no evaluation window')):
         with pytest.raises(ev.ConfigError, match=match):
             ev.scenario(bad)
+    with pytest.raises(ev.ConfigError, match='settle'):
+        ev.scenario([], settle=-1.0)
 
 
 def _series(err_deg, end_stop=None, saturated=None, length_error=None):

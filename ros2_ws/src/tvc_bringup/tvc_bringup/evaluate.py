@@ -208,6 +208,8 @@ def scenario(pairs: list[str], settle: float = SETTLE) -> Scenario:
     ConfigError
         On a reserved or invalid launch argument, or a window that is empty.
     """
+    if not (math.isfinite(settle) and settle >= 0.0):
+        raise ConfigError(f'settle {settle}: must be a finite number of seconds >= 0')
     for pair in pairs:
         key = pair.split(':=', 1)[0]
         if key in RESERVED or key.startswith('controller.'):
