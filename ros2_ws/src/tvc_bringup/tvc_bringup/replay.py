@@ -390,7 +390,8 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
                          'samples the estimator received (sensor-data QoS is best effort)')
         if r.get('missed_by_node'):
             notes.append(f'the estimator node missed {r["missed_by_node"]} of the bag\'s IMU samples (first at '
-                         f't = {r["first_missed_s"]:.2f} s; best-effort QoS): the replay skips them too')
+                         f't = {r["first_missed_s"]:.2f} s; a late start or best-effort QoS): the replay skips them '
+                         'to reproduce its estimates; the errors below are of the replay of every sample')
         if r.get('took_another_copy'):
             notes.append(f'the plant re-offered {reoffered} samples (set 0, until the graph answered); the node '
                          f'took another copy than the bag\'s first at {r["took_another_copy"]} stamp(s)')
