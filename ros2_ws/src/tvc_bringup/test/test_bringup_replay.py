@@ -46,22 +46,23 @@ def validation_bag(tmp_path_factory):
     """3 s of estimator_validation_gimbaled (2 s rest + 1 s of the circle), on a domain of its own.
 
     The plant holds set 0 until the recorder subscribes to sim/ground_truth only; on a loaded
-    machine the recorder has been seen to discover other topics too late for a 3 s run, so a
-    recording without every needed topic is made again (at most three attempts).
+    machine the recorder has been seen to discover other topics too late for a 3 s run, and the
+    plant to give up waiting for a slow-starting graph (command_timeout), so a failed or
+    incomplete recording is made again (at most three attempts).
     """
     bag = tmp_path_factory.mktemp('replay') / 'validation'
-    missing: list[str] = []
+    problems = []
     for _ in range(3):
         with pytest.MonkeyPatch.context() as mp:
             for k, v in ros_env(next_domain_id()).items():
                 mp.setenv(k, v)
             code = run(EXPERIMENTS['estimator_validation_gimbaled'], bag, extra=('duration:=3.0',),
                        wall_limit=60.0)
-        assert code == 0
-        missing = _complete(bag)
-        if not missing:
+        missing = _complete(bag) if code == 0 else []
+        if code == 0 and not missing:
             return bag
-    pytest.fail(f'three recordings lacked {missing}')
+        problems.append(f'exit code {code}' if code else f'lacked {missing}')
+    pytest.fail(f'three recordings failed: {problems}')
 
 
 def _stamp(msg, k):
