@@ -174,7 +174,8 @@ def test_two_configurations_end_to_end(tmp_path, ros_domain, monkeypatch, capsys
     f.write_text(yaml.safe_dump(_doc({'name': 'P low gain', 'controller': 'p', 'parameters': {'p.kp': 3.0e4}},
                                      {'name': 'model-based', 'controller': 'model_based'})))
     out = tmp_path / 'out'
-    code = ev.main([str(f), 'duration:=3.0', '--settle', '0.4', '-o', str(out), '--csv', str(tmp_path / 't.csv')])
+    code = ev.main([str(f), 'duration:=3.0', 'namespace:=evaluate_test', '--settle', '0.4', '-o', str(out),
+                    '--csv', str(tmp_path / 't.csv')])
     printed = capsys.readouterr().out
     assert code == 0, printed
     rows = list(csv.DictReader((tmp_path / 't.csv').open()))

@@ -36,10 +36,14 @@ controller):
   over the last third of the window more than ``DIVERGENCE_GROWTH`` times that
   over the first third and above ``DIVERGENCE_FLOOR_DEG``), or a plant failure
   (graph exit status, run cut short, unreadable bag);
-* invalid: the plant missed commands (its lock-step timeout: a loop that did
-  not answer in time, e.g. on an overloaded machine), so the run is not the
-  controller's alone.  The runs use ``plant.command_timeout:=10.0`` (wall s)
-  by default for that reason.
+* invalid: the plant missed commands after set 0 (its lock-step timeout: a
+  loop that did not answer in time), so the run is not the controller's alone.
+  A miss of set 0 is harmless (the valves rest at null at the vertical until
+  the first command) and not counted: it happens when set 0 is lost while the
+  nodes' subscriptions match (the attitude sources reject the plant's re-offer
+  of set 0 as a duplicate stamp).  To make that rarer, the plant holds set 0
+  until the recorder, the attitude source, the controller and the planner
+  subscribe (``plant.start_subscribers``), for up to ``plant.start_timeout``.
 
 No rclpy here: the progress bar's clock comes from
 :class:`tvc_bringup.clock_watch_node.ClockWatch`.
@@ -76,9 +80,12 @@ CONFIG_KEYS = {'name', 'controller', 'parameters', 'description'}
 #: launch arguments the configurations or this command set (not the user)
 RESERVED = ('controller', 'mode', 'record', 'bag')
 #: plant.start_timeout: wall s the lock-step plant re-offers set 0 while the nodes start (a loaded machine)
-#: plant.command_timeout: wall s it waits for each step's command before the fail-safe null
+#: plant.command_timeout: wall s the plant waits for a step's command before its fail-safe null (a
+#: loop starved on an overloaded machine is then not mistaken for a missing command)
 DEFAULT_ARGUMENTS = ('trajectory:=circle', 'joint:=gimbaled', 'load:=load1', 'trajectory.cycles:=0',
                      'plant.start_timeout:=60.0', 'plant.command_timeout:=10.0')
+#: the topic each attitude source reads (the plant holds set 0 until it has a subscriber)
+SOURCE_INPUT = {'encoders': 'gimbal/joint_states', 'estimator': 'imu/lower/data_raw'}
 SETTLE = 2.0          # s of motion excluded from the figures (one lap of the circle, sec. 6.1.3)
 WINDOW = 2.0          # s evaluated after that when no duration is given (the second lap)
 DIVERGENCE_GROWTH = 2.0
@@ -218,10 +225,14 @@ def scenario(pairs: list[str], settle: float = SETTLE) -> Scenario:
     args = [a for a in DEFAULT_ARGUMENTS if a.split(':=', 1)[0] not in given] + list(pairs)
     try:
         opts = parse_launch_arguments(args)
+        source = opts.attitude_source
         if 'attitude_source' not in given:
             # the encoders on the gimbal (sec. 6.1), the IMU filter where there are none (sec. 6.2)
             source = 'encoders' if opts.joint == 'gimbaled' else 'estimator'
             args.append(f'attitude_source:={source}')
+        if 'plant.start_subscribers' not in given:
+            args.append(f'plant.start_subscribers:=[sim/ground_truth, {SOURCE_INPUT[source]}, attitude, '
+                        'valves/demand]')
         rest = float(opts.extra.get('trajectory', {}).get('rest_duration', REST))
         start = rest + settle
         if 'duration' not in given:
@@ -262,20 +273,24 @@ class Result:
 
 
 def _plant_missed(bag: str | Path) -> int:
-    """The plant's last ``missed`` count on ``/diagnostics`` (0 when it never reported one)."""
+    """Commands the plant missed after set 0: its last ``missed`` count on ``/diagnostics``, less
+    one if its ``/rosout`` warning names set 0 (0 when it never reported)."""
     from mcap_ros2._dynamic import generate_dynamic
     reader = BagReader(bag)
-    topics = [t for t, info in reader.topics.items() if info.type == 'diagnostic_msgs/msg/DiagnosticArray']
-    if not topics:
-        return 0
-    tname = 'diagnostic_msgs/msg/DiagnosticArray'
-    decode = generate_dynamic(tname, reader.definitions()[tname][1])[tname]
-    missed = 0
-    for m in reader.messages(topics=topics):
-        for st in decode(m.data).status:
-            if st.hardware_id == 'tvc_sim':
-                missed = max([missed, *(int(kv.value) for kv in st.values if kv.key == 'missed')])
-    return missed
+    types = {'/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray', '/rosout': 'rcl_interfaces/msg/Log'}
+    present = {t: ty for t, ty in types.items() if t in reader.topics and reader.topics[t].type == ty}
+    defs = reader.definitions()
+    decode = {t: generate_dynamic(ty, defs[ty][1])[ty] for t, ty in present.items()}
+    missed, set0 = 0, 0
+    for m in reader.messages(topics=list(present)):
+        msg = decode[m.topic](m.data)
+        if m.topic == '/diagnostics':
+            for st in msg.status:
+                if st.hardware_id == 'tvc_sim':
+                    missed = max([missed, *(int(kv.value) for kv in st.values if kv.key == 'missed')])
+        elif msg.name.endswith('plant') and msg.msg.startswith('no valid valves/command for step 0 '):
+            set0 = 1
+    return max(0, missed - set0)
 
 
 def figures(s: Series, sc: Scenario, result: Result) -> Result:
