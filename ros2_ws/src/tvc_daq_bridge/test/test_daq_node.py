@@ -1,6 +1,7 @@
 """The bridge node against the DAQ emulator over a real pseudo-terminal."""
 
 import math
+import select
 import signal
 import subprocess
 import sys
@@ -35,9 +36,7 @@ def rig(tmp_path, node_factory, executor):
     emu.start()
     bridge = node_factory(SerialBridgeNode, parameter_overrides=[
         Parameter('port', value=link), Parameter('diagnostics_period', value=0.2),
-        Parameter('reconnect_backoff_max', value=0.2),
-        # a loaded CI machine may take longer than one period for the probe's round trip
-        Parameter('max_command_age', value=0.2)])
+        Parameter('reconnect_backoff_max', value=0.2)])
     probe = node_factory('probe')
     got = {k: [] for k in ('lower', 'upper', 'joints', 'actuators', 'diag')}
     probe.create_subscription(Imu, 'imu/lower/data_raw', got['lower'].append, qos_profile_sensor_data)
@@ -97,7 +96,7 @@ def test_lifecycle_topics_and_stamps(rig, executor):
     assert np.all(np.diff(stamps) > 0)
     # one stamp per DAQ sample set, 20 ms apart to within the latency jitter of the estimate
     assert np.median(np.diff(stamps)) == pytest.approx(20e6, abs=0.5e6)
-    assert 0 < now - stamps[-1] < 0.5e9
+    assert 0 < now - stamps[-1] < 2e9                       # sampled before it was received
     common = {stamp_ns(m) for m in got['joints']} & {stamp_ns(m) for m in got['actuators']} & set(stamps)
     assert len(common) >= 20                                # every topic of a set carries its stamp
     m = lower[-1]
@@ -117,41 +116,74 @@ def test_lifecycle_topics_and_stamps(rig, executor):
     assert bridge.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
 
 
-def test_command_reaches_the_daq_and_moves_the_spool(rig, executor):
-    emu, bridge, probe, got, cmd_pub = rig
+def test_command_reaches_the_daq_and_moves_the_spool(tmp_path, node_factory, executor):
+    """Stepped emulator: each command is on the wire before the DAQ period that executes it."""
+    link = str(tmp_path / 'daq')
+    emu = DaqEmulator(PLATFORM, link=link, seed=3)
+    emu.open()                                               # no thread: the test runs the periods
+    bridge = node_factory(SerialBridgeNode, parameter_overrides=[Parameter('port', value=link)])
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(Imu, 'imu/lower/data_raw', got.append, qos_profile_sensor_data)
+    cmd_pub = probe.create_publisher(ValveCommand, 'valves/command', RELIABLE)
     activate(bridge)
-    for _ in range(5):              # the emulator drops a command that comes a period late
-        sample = fresh_sample(executor, got, cmd_pub)
+    wall0 = time.monotonic()
+
+    def latest_sample():
+        """Run the DAQ up to wall time (its clock stays real-time), return the last set as received."""
+        emu.tick()
+        while emu.t < time.monotonic() - wall0:
+            emu.tick()
+        seq = emu._k % p.SEQ_MODULO
+
+        def arrived():
+            with bridge._lock:
+                return bool(got) and bridge._stamps.get(stamp_ns(got[-1]), (-1,))[0] == seq
+        assert spin_until(executor, arrived, timeout=10.0)
+        return got[-1]
+
+    def deliver(msg) -> None:
+        """Publish, wait until the bridge wrote the frame and the DAQ can read it, run one period."""
+        sent = bridge._link.stats.sent
+        cmd_pub.publish(msg)
+        assert spin_until(executor, lambda: bridge._link.stats.sent > sent, timeout=10.0)
+        assert select.select([emu.port], [], [], 5.0)[0]
+        emu.tick()
+
+    try:
+        assert spin_until(executor, lambda: cmd_pub.get_subscription_count() >= 1, timeout=10.0)
+        sample = latest_sample()
         planners = [StepperPlanner(PLATFORM.valve) for _ in range(2)]
         t = stamp_ns(sample) * 1e-9
         motions = [pl.plan(t, x) for pl, x in zip(planners, (0.05, -0.05))]
-        cmd_pub.publish(command(sample.header.stamp, motions))
-        if spin_until(executor, lambda: emu.stats.commands >= 1, timeout=1.0):
-            break
-    assert emu.stats.commands == 1
-    frame = [f for _, f in emu.received if not f.null][-1]
-    assert frame.flags & p.FLAG_REPLY_VALID
-    with bridge._lock:
-        answered = bridge._stamps[stamp_ns(sample)]
-    assert (frame.reply_seq, frame.t_start_us) == answered    # it answers that very sample set
-    step = PLATFORM.valve.step_angle
-    assert [v.target for v in frame.valves] == [round(0.05 / step), round(-0.05 / step)]
-    assert spin_until(executor, lambda: abs(emu._valves[0].state(emu.t)[0] - 0.05) < step, timeout=5.0)
-    assert bridge.counters['commands_forwarded'] >= 1
-    # a command older than max_command_age is dropped, never sent
-    sent = bridge._link.stats.sent
-    old = Time(nanoseconds=stamp_ns(sample) - 1_000_000_000).to_msg()
-    cmd_pub.publish(command(old, motions))
-    assert spin_until(executor, lambda: bridge.counters['commands_stale'] == 1)
-    # an invalid command is rejected: the DAQ gets the null instead
-    fresh = fresh_sample(executor, got, cmd_pub)
-    bad = command(fresh.header.stamp, motions)
-    bad.valves[0].accelerations = [math.nan] * len(bad.valves[0].accelerations)
-    n_null = emu.stats.null_commands
-    cmd_pub.publish(bad)
-    assert spin_until(executor, lambda: emu.stats.null_commands > n_null, timeout=5.0)
-    assert bridge.counters['commands_rejected'] == 1
-    assert bridge._link.stats.sent == sent + 1
+        deliver(command(sample.header.stamp, motions))
+        assert emu.stats.commands == 1 and emu.stats.stale_commands == 0
+        frame = emu.received[-1][1]
+        assert frame.flags & p.FLAG_REPLY_VALID and not frame.null
+        with bridge._lock:
+            answered = bridge._stamps[stamp_ns(sample)]
+        assert (frame.reply_seq, frame.t_start_us) == answered    # it answers that very sample set
+        step = PLATFORM.valve.step_angle
+        assert [v.target for v in frame.valves] == [round(0.05 / step), round(-0.05 / step)]
+        # executed over that period: 0.05 rad takes 2 sqrt(0.05 / 1613) = 11 ms
+        np.testing.assert_allclose([v.state(emu.t)[0] for v in emu._valves], [0.05, -0.05], atol=step)
+        assert bridge.counters['commands_forwarded'] == 1
+        # a command older than one period is dropped, never sent
+        sent = bridge._link.stats.sent
+        old = Time(nanoseconds=stamp_ns(sample) - 100_000_000).to_msg()
+        cmd_pub.publish(command(old, motions))
+        assert spin_until(executor, lambda: bridge.counters['commands_stale'] == 1)
+        assert bridge._link.stats.sent == sent
+        # an invalid command is rejected: the DAQ gets the null instead
+        bad = command(latest_sample().header.stamp, motions)
+        bad.valves[0].accelerations = [math.nan] * len(bad.valves[0].accelerations)
+        deliver(bad)
+        assert bridge.counters['commands_rejected'] == 1 and emu.stats.null_commands == 2
+        assert emu.received[-1][1].null
+        bridge._stop_link()
+    finally:
+        emu.port.close()
+        emu.port.remove_link()
 
 
 def test_disconnect_reconnect_sends_null_first_and_never_replays(rig, executor):

@@ -77,6 +77,12 @@ class PtyPort:
     def is_open(self) -> bool:
         return self._master is not None
 
+    def fileno(self) -> int:
+        """Descriptor of the master side (for select); raises ValueError when closed."""
+        if self._master is None:
+            raise ValueError('pty closed')
+        return self._master
+
     def open(self) -> str:
         master, slave = os.openpty()
         tty.setraw(slave)
