@@ -25,6 +25,7 @@ setup(
         'console_scripts': [
             'graph = tvc_bringup.launcher:main',
             'experiment = tvc_bringup.experiments:main',
+            'findings = tvc_bringup.findings:main',
             'evaluate = tvc_bringup.evaluate:main',
             'replay = tvc_bringup.replay:main',
         ],

@@ -56,7 +56,7 @@ EXPERIMENTS = {e.name: e for e in [
     Experiment('two_point_gimbaled', '6.1.1', 'theta = 15 deg, phi alternating 0 / 90 deg every second',
                ('joint:=gimbaled', 'load:=load1', 'trajectory:=two_point', 'controller:=p',
                 'attitude_source:=encoders', f'trajectory.amplitude:={math.radians(15.0)!r}',
-                f'duration:={REST + 4.0}')),
+                'trajectory.cycles:=2', f'duration:={REST + 4.0}')),
     Experiment('tricuspoid_gimbaled', '6.1.2', 'table centre tracing a tricuspoid',
                ('joint:=gimbaled', 'load:=load1', 'trajectory:=tricuspoid', 'controller:=p',
                 'attitude_source:=encoders', f'duration:={REST + 6.0}')),
