@@ -228,3 +228,21 @@ def test_duration_ends_the_run_after_its_last_set(node_factory, executor):
     # sets 0..10 at the requested 10 ms period, then nothing more
     assert [stamp_s(m) for m in rig.truth] == pytest.approx([0.01 * k for k in range(11)], abs=1e-12)
     assert rig.plant.step == 10 and rig.plant.stats['missed'] == 0
+
+
+def test_unanswered_set_0_is_offered_again_with_the_same_readings(node_factory, executor):
+    # Start handshake: until the loop answers set 0, the plant re-publishes it (same stamp, same
+    # noise draw), so which copy a subscriber takes does not change the run.
+    rig = Rig(node_factory, executor, command_timeout=0.1, start_timeout=30.0)
+    assert rig.spin_until(lambda: len(rig.sensors['imu/lower/data_raw']) >= 3, timeout=15.0)
+    assert rig.plant.step == 0 and rig.plant.stats['missed'] == 0
+    assert rig.plant.stats['start_retries'] >= 2
+    copies = rig.sensors['imu/lower/data_raw'][:3]
+    assert {stamp_s(m) for m in copies} == {0.0}
+    for m in copies[1:]:
+        assert m.linear_acceleration == copies[0].linear_acceleration
+        assert m.angular_velocity == copies[0].angular_velocity
+    # answering it starts the run
+    rig.answer_until = 3
+    rig.send(rig.truth[-1].header.stamp, 0)
+    assert rig.spin_until(lambda: rig.plant.step >= 3)

@@ -130,6 +130,7 @@ class PlantNode(Node):
         self.compute_cpu_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)  # thread CPU s per step
         self.finished = False
         self._started = False
+        self._reading = None           # (stamp ns, SensorReading) of the last set published
         self._awaiting = False         # lockstep: set `step` published, its command not yet executed
         self._pending: ValveCommand | None = None    # realtime: command answering set `step`
         self._periods_without_command = 0
@@ -437,7 +438,10 @@ class PlantNode(Node):
         if self._pub_clock is not None:
             self._pub_clock.publish(Clock(clock=stamp))
         state = self.model.state
-        reading = self.sensors.read(state)
+        # a re-offered set (same stamp: the start handshake) repeats the same readings
+        if self._reading is None or self._reading[0] != stamp_ns:
+            self._reading = (stamp_ns, self.sensors.read(state))
+        reading = self._reading[1]
         for name in IMU_NAMES:
             r = reading.imu[name]
             m = Imu()
