@@ -202,7 +202,8 @@ def _bag_events(bag) -> tuple[list[int], list[str]]:
     return missed, warnings
 
 
-def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_factory, node_factory, executor, tmp_path):
+def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_factory, node_factory, executor,
+                                                                     tmp_path):
     bag = tmp_path / 'fault_bag'
     graph = graph_factory([*CIRCLE, 'mode:=lockstep', 'plant.command_timeout:=0.2',
                            'record:=true', f'bag:={bag}'])

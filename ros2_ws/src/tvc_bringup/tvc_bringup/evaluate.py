@@ -355,7 +355,8 @@ def rows(ranked: list[Result]) -> list[dict[str, Any]]:
                     'max_length_error_mm': r.max_length_error_mm, 'saturation_time_s': r.saturation_time_s,
                     'end_stop_hits': r.end_stop_hits, 'missed_commands': r.missed_commands,
                     'unstable': r.unstable, 'invalid': bool(r.invalid),
-                    'reason': '; '.join(x for x in (r.reason, r.invalid) if x), 'status': r.status, 'exit_code': r.exit_code, 'bag': r.bag})
+                    'reason': '; '.join(x for x in (r.reason, r.invalid) if x), 'status': r.status,
+                    'exit_code': r.exit_code, 'bag': r.bag})
     return out
 
 
