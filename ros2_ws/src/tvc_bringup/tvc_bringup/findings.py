@@ -54,7 +54,7 @@ def full_opening_after_setpoint_change(s: Series) -> Finding:
     return Finding('full valve opening after a setpoint change (two points)',
                    'the controller output demands full opening just after each change (fig. 6.6)',
                    f'{n} of {len(steps)} changes reach |u| = {FULL_SCALE:g} within 0.1 s',
-                   bool(steps.size) and n == len(steps))
+                   bool(steps.size and n == len(steps)))
 
 
 def step_overshoot(s: Series) -> Finding:
@@ -76,7 +76,7 @@ def step_overshoot(s: Series) -> Finding:
             worst = max(worst, float(np.max(beyond)))
     return Finding('no overshoot with kp = 1e5 on a step',
                    'kp = 1e5 chosen for no oscillation and no overshoot (fig. 5.4)',
-                   f'largest actuator overshoot {worst * 1e3:.2f} mm', worst < 0.5e-3)
+                   f'largest actuator overshoot {worst * 1e3:.2f} mm', bool(worst < 0.5e-3))
 
 
 def largest_error_near_minimum_length(s: Series, joint: str) -> Finding:
@@ -127,7 +127,7 @@ def output_independent_of_load(runs: dict[str, Series]) -> Finding:
     return Finding('circle: controller output nearly independent of the load',
                    'forces grow tenfold from no load to load 2, the output does not vary (fig. 6.29-6.30)',
                    f'rms difference of the smoothed output from the no-load run, relative to its rms: '
-                   f'{", ".join(rows)}; peak force {forces[0]:.0f} N -> {forces[1]:.0f} N', worst < 0.35)
+                   f'{", ".join(rows)}; peak force {forces[0]:.0f} N -> {forces[1]:.0f} N', bool(worst < 0.35))
 
 
 def ha1_saturates_with_load2_at_15deg(s15: Series) -> Finding:
@@ -153,7 +153,7 @@ def pi_versus_p(p: Series, pi: Series) -> Finding:
     return Finding('PI with anti-windup vs P on the circle',
                    'the maximum error of the PI is about 30 % smaller (fig. 6.36)',
                    f'max {pmax:.2f} -> {imax:.2f} deg ({cut:+.0f} %), rms {prms:.2f} -> {irms:.2f} deg '
-                   f'({100 * (1 - irms / prms):+.0f} %)', 15.0 <= cut <= 45.0)
+                   f'({100 * (1 - irms / prms):+.0f} %)', bool(15.0 <= cut <= 45.0))
 
 
 def all_findings(bags: Path) -> list[Finding]:

@@ -1,0 +1,64 @@
+"""The reference bags in bags/: two independent readers, the report's figures, the thesis findings."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+
+from tvc_bags.reader import BagReader
+from tvc_bags.report import report
+from tvc_bringup.experiments import EXPERIMENTS
+from tvc_bringup.findings import all_findings
+
+BAGS = Path(__file__).resolve().parents[4] / 'bags'
+NAMES = sorted(EXPERIMENTS)
+
+
+def test_every_experiment_has_a_reference_bag():
+    assert sorted(p.name for p in BAGS.iterdir() if p.is_dir()) == NAMES
+
+
+@pytest.mark.parametrize('name', NAMES)
+def test_bag_decodes_with_two_independent_readers(name):
+    bag = BAGS / name
+    meta = BagReader(bag).metadata
+    mcaps = sorted(bag.glob('*.mcap'))
+    first_truth = {}
+    n_mcap = 0
+    for f in mcaps:
+        for m in read_ros2_messages(str(f)):
+            n_mcap += 1
+            if m.channel.topic == '/tvc/sim/ground_truth' and 'mcap' not in first_truth:
+                first_truth['mcap'] = (m.ros_msg.header.stamp.nanosec, m.ros_msg.actuator_length[1])
+    with AnyReader([bag]) as reader:
+        n_rosbags = 0
+        for conn, _, raw in reader.messages():
+            n_rosbags += 1
+            if conn.topic == '/tvc/sim/ground_truth' and 'rosbags' not in first_truth:
+                msg = reader.deserialize(raw, conn.msgtype)
+                first_truth['rosbags'] = (msg.header.stamp.nanosec, msg.actuator_length[1])
+    assert n_mcap == n_rosbags == meta.message_count
+    assert first_truth['mcap'][0] == first_truth['rosbags'][0]
+    assert first_truth['mcap'][1] == pytest.approx(first_truth['rosbags'][1], abs=0)
+
+
+@pytest.mark.parametrize('name', ['circle_gimbaled', 'circle_homokinetic', 'two_point_gimbaled'])
+def test_report_figures_from_reference_bags(name, tmp_path):
+    joint = 'homokinetic' if 'homokinetic' in name else 'gimbaled'
+    m = report(BAGS / name, tmp_path, joint=joint)
+    assert len(m['figures']) == 10
+    for f in m['figures']:
+        assert (tmp_path / f).stat().st_size > 10_000
+    assert np.isfinite(m['tracking_error_truth_steady_deg']['max'])
+
+
+def test_thesis_findings_on_the_reference_bags():
+    found = {f.name: f for f in all_findings(BAGS)}
+    assert len(found) == 6
+    # what the simulation reproduces (the closing note of the control issue has the figures)
+    for name in ('full valve opening after a setpoint change (two points)',
+                 'circle: controller output nearly independent of the load',
+                 '15 deg circle, load 2: HA1 saturates'):
+        assert found[name].holds, found[name].measured
