@@ -148,6 +148,7 @@ class EmulatorStats:
     resynchronised: int = 0          # start disagreed with the spool: target reached from the real state
     watchdog_nulls: int = 0
     overruns: int = 0                # periods computed late (real-time mode)
+    samples_skipped: int = 0         # sample instants passed while late: integrated, not sent
     connections: int = 0
 
 
@@ -238,8 +239,12 @@ class DaqEmulator:
         self._decoder.reset()
         return self.port.open()
 
-    def tick(self) -> None:
-        """One DAQ period: execute the commands received, advance the plant, send the sample set."""
+    def tick(self, send: bool = True) -> None:
+        """One DAQ period: execute the commands received, advance the plant, send the sample set.
+
+        With ``send`` false the sample set is not sent (a sample instant the
+        real-time loop was too late for; its sequence number is skipped).
+        """
         if self._k == 0 and self.stats.ticks == 0:
             self._send()                     # the sample at t = 0
         if not self._receive():
@@ -248,7 +253,8 @@ class DaqEmulator:
         self.plant.advance(self.period, lambda tau: np.array([v.angle(t0 + tau) for v in self._valves]))
         self._k += 1
         self.stats.ticks += 1
-        self._send()
+        if send:
+            self._send()
 
     def _receive(self) -> bool:
         """Execute the valve frames received since the last period; whether one was valid."""
@@ -426,8 +432,14 @@ class DaqEmulator:
                 self._stop.wait(slack)
             else:
                 self.stats.overruns += 1
-                if slack < -self.period:       # far behind: do not try to catch up in a burst
-                    deadline = time.monotonic()
+                # The DAQ's sampling timer does not wait for a late period: the sample
+                # instants that passed meanwhile are integrated but not sent (a gap in
+                # seq, no burst), so the DAQ clock stays on the wall clock, as the
+                # firmware's timer keeps it (the bridge maps it with a bounded drift).
+                while time.monotonic() - deadline >= self.period:
+                    self.tick(send=False)
+                    self.stats.samples_skipped += 1
+                    deadline += self.period
 
 
 def corrupt(data: bytes, probability: float, rng: np.random.Generator) -> tuple[bytes, int]:
@@ -486,7 +498,8 @@ def main(args=None) -> int:
         emu.port.remove_link()
         s = emu.stats
         print(f'emulator: {s.ticks} periods, {s.frames_written} frames sent, {s.commands} commands '
-              f'({s.null_commands} null, {s.stale_commands} stale), {s.overruns} overruns',
+              f'({s.null_commands} null, {s.stale_commands} stale), {s.overruns} overruns, '
+              f'{s.samples_skipped} samples skipped',
               file=sys.stderr, flush=True)
     return 0
 

@@ -1,0 +1,183 @@
+"""The closed loop through the serial path tracks the circle like the direct simulation (issue 6, item 4).
+
+Real time, end to end: the DAQ emulator (:class:`tvc_daq_bridge.emulator.DaqEmulator`,
+gimbaled platform, load 1, on a pseudo-terminal behind a stable link) stands for
+the rig; the hardware graph (:func:`tvc_bringup.graph.hardware_graph`: serial
+bridge, encoders, trajectory, controller, planner, recorder) runs as separate
+processes on the test's private DDS domain and drives it over the pty.  The
+circle of sec. 6.1.3 (theta = 10 deg, phi 0 to 2 pi at pi rad/s) runs once; from
+the run's bag:
+
+* the steady tracking error of the encoder attitude against the setpoint
+  (:func:`tvc_bags.metrics.tracking_error`, without the SETTLE_TIME after the
+  step to the circle, :func:`~tvc_bags.metrics.steady_mask`), over the circle and
+  one second of hold after it, is compared with the same figure of the
+  lock-step reference bag ``bags/circle_gimbaled`` (same platform, load,
+  controller and circle, through the same nodes, plant simulator instead of
+  emulator + bridge);
+* the bridge's ``/diagnostics``: sample sets at the DAQ rate, intact (no CRC
+  error, no resynchronisation on a clean pty), and every sequence gap is a
+  sample the emulator did not send.
+
+Tolerance: serial max <= 2 x direct max + 0.5 deg.  The two loops share plant
+model, controller, planner and valve-controller model, and in both a command
+answering sample k is executed from t_k; what differs is the scheduling.  In
+real time the controller pairs an attitude with whichever setpoint arrived last
+(the trajectory's timer has its own phase: up to one period, 0.63 deg of the
+circle's 10 deg x pi rad/s x 20 ms), and on a loaded 2-core machine some
+commands arrive after their period and are dropped (the spools then finish the
+previous profile; after 2 periods the DAQ watchdog nulls them).  A factor 2 and
+0.5 deg absorb this; a loop that does not track (table at rest: 10 deg, or
+following a period late throughout) does not pass.  The wall-clock limits are
+generous timeouts only (no timing assertion).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import deserialize_message
+from tvc_bags.metrics import period, steady_mask, tracking_error
+from tvc_bags.reader import BagReader
+from tvc_bags.series import Series, load_series
+from tvc_daq_bridge.emulator import DaqEmulator
+from tvc_model.params import load_platform
+from tvc_testing.fixtures import ros_env
+
+from tvc_bringup.ament import share_directory
+from tvc_bringup.graph import hardware_graph
+from tvc_bringup.launcher import Graph, parse_launch_arguments
+
+REFERENCE = Path(__file__).resolve().parents[4] / 'bags' / 'circle_gimbaled'
+PLATFORM = load_platform()
+RATE = PLATFORM.daq.rate                  # Hz, 50 (sec. 5.3)
+CIRCLE_S = 2.0                            # s: phi from 0 to 2 pi at pi rad/s (trajectory.yaml)
+HOLD_S = 1.0                              # s of the final point held, as in the reference bag
+WINDOW_S = CIRCLE_S + HOLD_S              # s after the step to the circle that are compared
+#: s at the vertical before the circle: longer than the reference's 2 s so that the recorder, which
+#: discovers the trajectory's topic after the node starts, holds the rest and the step (no effect on
+#: how the circle is tracked)
+REST_S = 3.0
+FACTOR, MARGIN_DEG = 2.0, 0.5             # tolerance on the serial loop's steady max (module docstring)
+WALL = 45.0                               # s: generous limit of each wait on a loaded machine
+CHAIN_UP = 25                             # valve frames the emulator receives before the circle starts
+
+
+def _window(s: Series) -> tuple[np.ndarray, np.ndarray, float]:
+    """(t, error rad) of the steady samples within WINDOW_S of the step to the circle, and the step time."""
+    sp, ts = s.data['attitude/setpoint'], s.t['attitude/setpoint']
+    assert abs(sp['theta'][0]) < 1e-9, 'the bag lacks the rest at the vertical before the circle'
+    moving = np.flatnonzero(sp['theta'] > 1e-6)
+    assert len(moving), 'the circle never started'
+    t_step = float(ts[moving[0]])
+    t, err = tracking_error(s)
+    keep = steady_mask(s, t) & (t >= t_step) & (t <= t_step + WINDOW_S)
+    return t[keep], err[keep], t_step
+
+
+def _bridge_diagnostics(bag: Path) -> list[dict[str, str]]:
+    """The bridge's /diagnostics reports in the bag, in order."""
+    reports = []
+    for m in BagReader(bag).messages(topics=['/diagnostics']):
+        for st in deserialize_message(m.data, DiagnosticArray).status:
+            if st.name.endswith('DAQ serial link'):
+                reports.append({kv.key: kv.value for kv in st.values})
+    return reports
+
+
+def _wait(predicate, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return predicate()
+
+
+def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_domain):
+    link, bag = tmp_path / 'daq', tmp_path / 'bag'
+    platform = load_platform()
+    platform.load('load1')
+    emu = DaqEmulator(platform, 'gimbaled', 'load1', link=str(link))
+    opts = parse_launch_arguments(['joint:=gimbaled', 'load:=load1', 'attitude_source:=encoders',
+                                   f'port:={link}', 'trajectory:=circle', 'controller:=p',
+                                   f'trajectory.rest_duration:={REST_S}', 'record:=true', f'bag:={bag}'])
+    lines: list[str] = []
+    started = threading.Event()            # the trajectory node is up: its clock starts the rest
+
+    def echo(line: str) -> None:
+        lines.append(line)
+        if line.startswith('[trajectory]') and 'TrajectorySpec' in line:
+            started.set()
+
+    graph = Graph(hardware_graph(opts, share_directory), opts.namespace, env=ros_env(ros_domain), echo=echo)
+    try:
+        emu.start()
+        # everything but the trajectory: the loop closes (null commands answer the samples) first,
+        # so the whole trajectory, rest included, runs through a running loop
+        graph.start(only=[n.name for n in graph.nodes if n.name != 'trajectory'])
+        assert _wait(lambda: len(emu.received) >= CHAIN_UP, WALL), \
+            'the bridge -> encoders -> controller -> planner -> bridge chain did not come up'
+        graph.start(only=['trajectory'])
+        assert started.wait(WALL), 'the trajectory node did not start'
+        time.sleep(REST_S + WINDOW_S + 0.5)
+        assert all(p.poll() is None for p in graph.procs.values()), \
+            f'a node exited: { {n: p.poll() for n, p in graph.procs.items()} }'
+    finally:
+        try:
+            graph.shutdown()
+        finally:
+            emu.stop()
+            print('\n'.join(lines[-60:]))           # shown when the test fails
+    stats = emu.stats
+
+    serial, direct = load_series(bag, opts.namespace), load_series(REFERENCE)
+    t_s, e_s, step_s = _window(serial)
+    t_d, e_d, _ = _window(direct)
+    deg = math.degrees(1.0)
+    # both windows cover the circle and its hold (50 Hz attitude; a sample or two may be lost)
+    assert t_s[-1] >= step_s + WINDOW_S - 2 / RATE, 'the run stopped before the end of the circle'
+    assert len(t_s) >= 0.9 * len(t_d), f'{len(t_s)} attitude samples in the window, {len(t_d)} in the reference'
+    max_s, max_d = float(np.max(e_s)) * deg, float(np.max(e_d)) * deg
+    rms_s, rms_d = (float(np.sqrt(np.mean(e * e))) * deg for e in (e_s, e_d))
+    # the table did follow the circle: the setpoint's azimuth swept a full turn, the attitude's as well
+    for topic in ('attitude/setpoint', 'attitude'):
+        t = serial.t[topic]
+        in_circle = (t >= step_s + 0.25) & (t <= step_s + CIRCLE_S)
+        sweep = np.ptp(np.unwrap(serial.data[topic]['phi'][in_circle]))
+        assert sweep > 1.5 * math.pi, f'{topic}: azimuth swept {math.degrees(sweep):.0f} deg of the circle'
+
+    reports = _bridge_diagnostics(bag)
+    assert len(reports) >= 3, f'{len(reports)} bridge diagnostics in the bag'
+    last = reports[-1]
+    rates = [float(r['frame_rate_hz']) for r in reports[1:]]       # the first one spans the opening
+    gaps = int(last['seq_gaps'])
+    late = int(last.get('commands_stale', 0)) + int(last['commands_dropped_stale_in_queue'])
+    forwarded = int(last.get('commands_forwarded', 0))
+    print(f'serial loop: steady max {max_s:.3f} deg, rms {rms_s:.3f} deg; direct (lock-step reference): '
+          f'max {max_d:.3f} deg, rms {rms_d:.3f} deg\n'
+          f'bridge: frame rate median {np.median(rates):.2f} Hz (min {min(rates):.2f}), frames '
+          f'{last["frames"]}, seq gaps {gaps}, crc errors {last["crc_errors"]}, resyncs {last["resyncs"]}, '
+          f'latency p50/p99 {last["latency_p50_us"]}/{last["latency_p99_us"]} us, commands forwarded '
+          f'{forwarded}, dropped late {late} (bridge {last.get("commands_stale", 0)}, queue '
+          f'{last["commands_dropped_stale_in_queue"]}), emulator {stats}')
+
+    assert max_s <= FACTOR * max_d + MARGIN_DEG, \
+        f'serial loop steady max error {max_s:.3f} deg > {FACTOR} x {max_d:.3f} + {MARGIN_DEG} deg'
+    # 50 Hz sample sets: the stamps (DAQ clock mapped to ROS time) step by one period, and the bridge
+    # decodes them at that rate (median over its 1 s reports: one starved second does not count)
+    assert abs(period(serial.t['attitude']) - 1.0 / RATE) < 1e-4
+    assert abs(np.median(rates) - RATE) <= 0.1 * RATE, f'bridge frame rates {rates}'
+    # a clean pty: no corruption; a gap only where the emulator, starved, skipped a sample instant
+    assert int(last['crc_errors']) == 0 and int(last['resyncs']) == 0, last
+    assert gaps <= stats.samples_skipped + stats.frames_unsent, (gaps, stats)
+    assert gaps <= 0.05 * int(last['frames']), f'{gaps} sequence gaps in {last["frames"]} frames'
+    # the commands reached the DAQ: executed as profiles, few dropped for arriving after their period
+    assert stats.commands >= 0.8 * RATE * WINDOW_S, stats
+    assert late <= 0.2 * max(forwarded, 1), f'{late} late commands dropped, {forwarded} forwarded'
+    assert stats.rejected_commands == 0, stats
