@@ -268,7 +268,7 @@ def test_setpoint_logged_after_its_attitude_is_explained(tmp_path):
 
 
 def test_stale_setpoint_gives_the_null_demand_after_stale_periods(tmp_path):
-    """Setpoints stop after k = 9: from k = 15 (6 periods > 5 x 0.02 s) the node nulls the demand."""
+    """Setpoints stop after k = 9: from k = 12 (3 periods > 2 x 0.02 s) the node nulls the demand."""
     kin = PlatformKinematics(load_platform(), 'gimbaled')
     neutral = kin.lengths_for(0.0, 0.0).tolist()
     with BagWriter(tmp_path / 'stale') as w:
@@ -282,17 +282,17 @@ def test_stale_setpoint_gives_the_null_demand_after_stale_periods(tmp_path):
                                                          _stamp(AttitudeSetpoint(), k)), k * DT_NS)
             att = _stamp(Attitude(status=Attitude.STATUS_CALIBRATED), k)
             w.write('/tvc/attitude', encode('tvc_interfaces/msg/Attitude', att), k * DT_NS)
-            status = ValveDemand.STATUS_STALE_SETPOINT if k >= 15 else ValveDemand.STATUS_OK
+            status = ValveDemand.STATUS_STALE_SETPOINT if k >= 12 else ValveDemand.STATUS_OK
             d = _stamp(ValveDemand(length_desired=neutral, length_actual=neutral, status=status), k)
             w.write('/tvc/valves/demand', encode('tvc_interfaces/msg/ValveDemand', d), k * DT_NS)
     bag = replay.Bag(tmp_path / 'stale')
     r = replay.replay_controller(bag)
-    assert r['settings']['stale_periods'] == 5          # tvc_control config/controller.yaml
+    assert r['settings']['setpoint_stale_periods'] == 2     # tvc_control config/controller.yaml
     assert r['bag_order']['periods_differing'] == r['resolved']['periods_differing'] == 0
-    # a controller that waits one period longer would still have been OK at k = 15
-    r = replay.replay_controller(bag, stale_periods=6)
+    # a controller that waits one period longer would still have been OK at k = 12
+    r = replay.replay_controller(bag, setpoint_stale_periods=3)
     assert r['resolved']['periods_differing'] == 1
-    assert r['differences'][0]['t_s'] == pytest.approx(0.3)
+    assert r['differences'][0]['t_s'] == pytest.approx(0.24)
     assert 'recorded status 2' in r['differences'][0]['reason']
 
 

@@ -26,8 +26,8 @@ recorded bag, and does the same for the controller:
 ``controller``
     the bag's ``attitude`` and ``attitude/setpoint`` go through the controller
     core (:func:`tvc_control.controllers.make_controller` and
-    :class:`tvc_control.actuator_targets.ActuatorTargets`) with the gating of
-    ``ControllerNode._on_attitude`` (no setpoint yet, stale inputs,
+    :class:`tvc_control.actuator_targets.ActuatorTargets`) through the very gate the node runs,
+    :class:`tvc_control.demand_gate.DemandGate` (no setpoint yet, stale inputs,
     non-finite inputs, attitude source not ready -> null demand), and the
     output is compared with the recorded ``valves/demand`` at equal stamps.
     Two passes: in *bag order* the controller uses the latest setpoint the
@@ -70,6 +70,8 @@ from mcap_ros2._dynamic import generate_dynamic
 from rcl_interfaces.msg import ParameterType
 from tvc_bags.reader import BagReader
 from tvc_control.actuator_targets import ActuatorTargets
+from tvc_control.demand_gate import STAMP_TOLERANCE as _STAMP_TOLERANCE
+from tvc_control.demand_gate import Demand, DemandGate
 from tvc_control.controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
 from tvc_estimation.calibration import CalibrationLimits
 from tvc_estimation.defaults import node_defaults
@@ -91,8 +93,6 @@ THESIS_ENCODER_ERROR = {'alpha': (0.2, 1.3), 'beta': (0.1, 0.6)}
 GAIN_NAMES = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'), 'model_based': ('kv', 'ki', 'windup_limit')}
 _DEFAULT_GAINS = {'p': P_GAINS, 'pi': PI_GAINS, 'model_based': MODEL_BASED_GAINS}
 # Attitude flags with which the controller holds the valves at the null (ControllerNode).
-NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
-_STAMP_TOLERANCE = 1.0e-6          # s, ControllerNode's margin on the stale limit
 CLOCKS = ('stamp', 'log')
 _FILTER_SOURCES = (Attitude.SOURCE_COMPLEMENTARY, Attitude.SOURCE_ESTIMATOR)
 
@@ -558,6 +558,7 @@ def _first_difference(stamps: np.ndarray, diff: np.ndarray, t0: int) -> float | 
 def controller_defaults(platform: Platform) -> dict[str, Any]:
     """The controller node's parameters: its declared defaults overlaid by tvc_control's config/controller.yaml."""
     values: dict[str, Any] = {'controller': 'p', 'joint': 'gimbaled', 'load': 'load1', 'stale_periods': 5,
+                              'setpoint_stale_periods': 2,
                               'output_limit': platform.valve.output_full_scale, 'rate': platform.daq.rate}
     for kind, gains in _DEFAULT_GAINS.items():
         values.update({f'{kind}.{g}': v for g, v in gains.items()})
@@ -584,98 +585,6 @@ def _flatten(d: dict, prefix: str = '') -> dict[str, Any]:
     return out
 
 
-@dataclass
-class Demand:
-    """What the controller publishes for one attitude."""
-
-    status: int
-    reason: str
-    output: np.ndarray
-    desired: np.ndarray
-    actual: np.ndarray
-
-
-class ControllerReplica:
-    """The per-attitude logic of ``ControllerNode._on_setpoint/_on_attitude`` around the controller core.
-
-    Parameters
-    ----------
-    controller
-        From :func:`make_controller`.
-    targets : ActuatorTargets
-    period : float
-        Control period, s (1 / rate).
-    stale_periods : int
-    """
-
-    def __init__(self, controller, targets: ActuatorTargets, period: float, stale_periods: int):
-        self.controller, self.targets = controller, targets
-        self.period, self.limit = period, stale_periods * period
-        self.setpoint = None
-        self.setpoint_invalid = ''
-        self.last_attitude: float | None = None
-        self.last_actual = targets.kinematics.neutral_length.copy()
-        self.reset_pending = False
-
-    def snapshot(self) -> tuple:
-        integral = getattr(self.controller, 'integral', None)
-        return (self.setpoint, self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
-                self.reset_pending, None if integral is None else integral.copy())
-
-    def restore(self, s: tuple) -> None:
-        self.setpoint, self.setpoint_invalid, self.last_attitude, self.last_actual, self.reset_pending = s[:5]
-        if s[5] is not None:
-            self.controller.integral = s[5].copy()
-
-    def on_setpoint(self, msg) -> None:
-        values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
-        if not all(math.isfinite(v) for v in values):
-            self.setpoint_invalid = f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
-            return
-        self.setpoint, self.setpoint_invalid = msg, ''
-
-    def on_attitude(self, msg, now: float | None) -> Demand:
-        """The demand for one attitude; ``now`` is the node clock, s (see :func:`replay_controller`)."""
-        stamp = stamp_seconds(msg.header)
-        values = (msg.theta, msg.phi, msg.alpha, msg.beta)
-        if not all(math.isfinite(v) for v in values):
-            return self._null(ValveDemand.STATUS_INVALID_INPUT,
-                              f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}')
-        q = self.targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
-        actual = self.last_actual = self.targets.actual_lengths(q)
-        sp = self.setpoint
-        desired = (self.targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
-                   if sp is not None and not self.setpoint_invalid else None)
-        dt = stamp - self.last_attitude if self.last_attitude is not None else self.period
-        self.last_attitude = stamp
-        status, why = ValveDemand.STATUS_OK, ''
-        if self.setpoint_invalid:
-            status, why = ValveDemand.STATUS_INVALID_INPUT, self.setpoint_invalid
-        elif sp is None:
-            status, why = ValveDemand.STATUS_NOT_READY, 'no setpoint received yet'
-        elif now is not None and now - stamp > self.limit + _STAMP_TOLERANCE:
-            status, why = ValveDemand.STATUS_STALE_FEEDBACK, f'attitude is {now - stamp:.3f} s old'
-        elif now is not None and now - stamp_seconds(sp.header) > self.limit + _STAMP_TOLERANCE:
-            status, why = ValveDemand.STATUS_STALE_SETPOINT, \
-                f'setpoint is {now - stamp_seconds(sp.header):.3f} s old'
-        elif msg.status & NOT_USABLE:
-            status, why = ValveDemand.STATUS_NOT_READY, f'attitude source not ready (status 0x{msg.status:x})'
-        if status != ValveDemand.STATUS_OK:
-            return self._null(status, why, desired, actual)
-        if self.reset_pending:
-            self.controller.reset()
-            self.reset_pending = False
-        if not 0.0 < dt <= self.limit + _STAMP_TOLERANCE:
-            dt = self.period
-        output = self.controller.update(desired.lengths - actual, dt, desired)
-        return Demand(ValveDemand.STATUS_OK, '', np.asarray(output, dtype=float), desired.lengths, actual)
-
-    def _null(self, status, why, desired=None, actual=None) -> Demand:
-        self.reset_pending = True
-        actual = self.last_actual if actual is None else actual
-        return Demand(status, why, np.zeros(2), actual if desired is None else desired.lengths, actual)
-
-
 def _matches(d: Demand, rec) -> bool:
     return (d.status == rec.status
             and np.all(np.abs(d.output - np.asarray(rec.output)) <= OUTPUT_TOLERANCE)
@@ -686,7 +595,8 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
                       load: str | None = None, gains: dict[str, float] | None = None,
                       output_limit: float | None = None, stale_periods: int | None = None,
                       attitude_topic: str | None = None, clock: str = 'stamp',
-                      platform: Platform | None = None) -> dict:
+                      platform: Platform | None = None,
+                      setpoint_stale_periods: int | None = None) -> dict:
     """Replay the bag's attitude and setpoints through the controller core; compare with valves/demand.
 
     Parameters
@@ -699,7 +609,8 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
         ``kp``, ``ki``, ``kv``, ``windup_limit`` of the chosen kind.
     output_limit : float, optional
         Units.
-    stale_periods : int, optional
+    stale_periods, setpoint_stale_periods : int, optional
+        The controller's staleness limits of the attitude and the setpoint, periods.
     attitude_topic : str, optional
         Relative topic the controller subscribed (default ``attitude``).
     clock : str
@@ -719,7 +630,7 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
     defaults = controller_defaults(platform)
     recorded = bag.node_parameters('controller')
     cli = {'controller': controller, 'joint': joint, 'load': load, 'output_limit': output_limit,
-           'stale_periods': stale_periods}
+           'stale_periods': stale_periods, 'setpoint_stale_periods': setpoint_stale_periods}
     kind = controller or recorded.get('controller') or defaults['controller']
     if clock not in CLOCKS:
         raise ReplayError(f'clock {clock!r}: expected one of {list(CLOCKS)}')
@@ -760,8 +671,9 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
     events = bag.merged([att_topic, sp_topic])
     setpoints = [m for t, _, m in events if t == sp_topic]
 
-    naive = ControllerReplica(core, targets, period, values['stale_periods'])
-    resolved = ControllerReplica(copy.deepcopy(core), targets, period, values['stale_periods'])
+    naive = DemandGate(core, targets, period, values['stale_periods'], values['setpoint_stale_periods'])
+    resolved = DemandGate(copy.deepcopy(core), targets, period, values['stale_periods'],
+                          values['setpoint_stale_periods'])
     rows = []
     explained, unexplained = [], []
     unmatched = 0
@@ -777,7 +689,7 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
             now = stamp_seconds(msg.header)
         else:                       # the recorder's receive time (None before the first /clock)
             now = log_time * 1e-9 if log_time else None
-        bag_order_setpoint = _setpoint_stamp(naive.setpoint)
+        bag_order_setpoint = _setpoint_stamp(naive.setpoint_for(stamp_seconds(msg.header)))
         a = naive.on_attitude(msg, now)
         rec = recorded_demands.get(key)
         if rec is None:
@@ -806,9 +718,11 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
                                                                'demand': dem_topic},
         'settings': {'controller': kind, 'joint': values['joint'], 'load': values['load'],
                      'gains': gain_values, 'output_limit': values['output_limit'],
-                     'stale_periods': values['stale_periods'], 'period_s': period, 'clock': clock},
+                     'stale_periods': values['stale_periods'],
+                     'setpoint_stale_periods': values['setpoint_stale_periods'], 'period_s': period,
+                     'clock': clock},
         'settings_origin': {k: origin[k] for k in ('controller', 'joint', 'load', 'output_limit',
-                                                    'stale_periods')},
+                                                    'stale_periods', 'setpoint_stale_periods')},
         'differs_from_run': _differences_from_run({**values, 'controller': kind}, recorded,
                                                   ('controller', 'joint', 'load', *cli)),
         'periods': len(rows), 'recorded_demands': len(recorded_demands) + watchdog,
@@ -828,7 +742,7 @@ def _setpoint_stamp(sp) -> str:
     return 'none' if sp is None else f'{stamp_seconds(sp.header):.6f} s'
 
 
-def _resolve(replica: ControllerReplica, msg, now, rec, setpoints: list) -> tuple[Demand, str, str | None]:
+def _resolve(replica: DemandGate, msg, now, rec, setpoints: list) -> tuple[Demand, str, str | None]:
     """Demand of ``replica`` with the setpoint that reproduces ``rec``.
 
     Tries the replica's own (bag-order) setpoint first, then every setpoint recorded
@@ -837,17 +751,22 @@ def _resolve(replica: ControllerReplica, msg, now, rec, setpoints: list) -> tupl
     recorded demand was reproduced, else why not (the bag-order result is kept).
     """
     state = replica.snapshot()
+    bag_order = replica.setpoint_for(stamp_seconds(msg.header))
     first = replica.on_attitude(msg, now)
     if _matches(first, rec):
-        return first, _setpoint_stamp(replica.setpoint), None
+        return first, _setpoint_stamp(replica.setpoint_for(stamp_seconds(msg.header))), None
     first_state = replica.snapshot()
     stamp = stamp_seconds(msg.header)
     window = [sp for sp in setpoints
-              if stamp - replica.limit - _STAMP_TOLERANCE <= stamp_seconds(sp.header) <= stamp + _STAMP_TOLERANCE]
+              if stamp - replica.setpoint_limit - _STAMP_TOLERANCE <= stamp_seconds(sp.header)
+              <= stamp + _STAMP_TOLERANCE]
     same_lengths = None         # (setpoint, output difference) of a candidate giving the recorded l_d
     for sp in sorted(window, key=stamp_seconds_key, reverse=True) + [None]:
         replica.restore(state)
-        replica.setpoint, replica.setpoint_invalid = sp, ''
+        replica.setpoints.clear()
+        if sp is not None:
+            replica.setpoints.append(sp)
+        replica.setpoint_invalid = ''
         trial = replica.on_attitude(msg, now)
         if _matches(trial, rec):
             return trial, _setpoint_stamp(sp), None
@@ -863,7 +782,7 @@ def _resolve(replica: ControllerReplica, msg, now, rec, setpoints: list) -> tupl
                'integral state)')
     else:
         why = 'no recorded setpoint reproduces the recorded desired lengths'
-    return first, _setpoint_stamp(state[0]), why
+    return first, _setpoint_stamp(bag_order), why
 
 
 def stamp_seconds_key(sp) -> float:
@@ -1054,6 +973,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument('--output-limit', type=float, help='units')
     p.add_argument('--load', default=None, help='payload (model_based gravity compensation)')
     p.add_argument('--stale-periods', type=int, default=None)
+    p.add_argument('--setpoint-stale-periods', type=int, default=None)
     p.add_argument('--clock', choices=CLOCKS, default='stamp',
                    help='controller clock for the stale checks: the attitude stamp (lock-step, default) '
                         'or the bag log time (real-time runs)')
@@ -1073,7 +993,8 @@ def main(args: list[str] | None = None) -> int:
             gains = {g: v for g, v in (('kp', a.kp), ('ki', a.ki), ('kv', a.kv),
                                        ('windup_limit', a.windup_limit)) if v is not None}
             result = replay_controller(bag, a.controller, a.joint, a.load, gains, a.output_limit,
-                                       a.stale_periods, a.attitude_topic, a.clock)
+                                       a.stale_periods, a.attitude_topic, a.clock,
+                                       setpoint_stale_periods=a.setpoint_stale_periods)
             text = format_controller(result)
             write = write_controller_outputs
         print(text)

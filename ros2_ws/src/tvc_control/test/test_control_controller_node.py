@@ -60,8 +60,7 @@ class Rig:
         before = self.node.counts['rejected_setpoint']
         self.setpoint.publish(msg)
         # the node keeps the latest valid setpoint or counts a rejection
-        spin_until(self.executor, lambda: self.node._setpoint is msg or self.node._setpoint is not None
-                   and self.node._setpoint.header.stamp == msg.header.stamp
+        spin_until(self.executor, lambda: any(s.header.stamp == msg.header.stamp for s in self.node._gate.setpoints)
                    or self.node.counts['rejected_setpoint'] > before, timeout=3.0)
 
     def send_attitude(self, t, theta, phi, status=0):
@@ -133,13 +132,14 @@ def test_model_based_demand_includes_the_valve_feedforward(node_factory, executo
     assert all(abs(u) > 5 for u in d.output)
     for i in range(2):
         theta_v = d.spool_angle[i]
-        speed = hyd.steady_speed(theta_v, rig.node._controller.static_load.actuator_forces(q)[i])
+        speed = hyd.steady_speed(theta_v, rig.node._gate.controller.static_load.actuator_forces(q)[i])
         assert speed == pytest.approx(rates[i], rel=1e-5)
     assert kin.within_stroke(d.length_desired)
 
 
 def test_stale_setpoint_gives_a_null_demand_with_the_reason(node_factory, executor):
-    rig = Rig(node_factory, executor, controller='p', stale_periods=3)
+    # the trajectory stops (a killed node): setpoint_stale_periods (2) periods later, null
+    rig = Rig(node_factory, executor, controller='p', stale_periods=5)
     rig.tick(5.0)
     rig.send_setpoint(5.0, 2.0 * DEG, 0.0)
     assert rig.send_attitude(5.0, 0.0, 0.0).status == ValveDemand.STATUS_OK
@@ -148,7 +148,7 @@ def test_stale_setpoint_gives_a_null_demand_with_the_reason(node_factory, execut
         t = 5.0 + k * PERIOD
         rig.tick(t)
         status.append(rig.send_attitude(t, 0.0, 0.0))
-    assert [d.status for d in status[:3]] == [ValveDemand.STATUS_OK] * 3
+    assert [d.status for d in status] == [ValveDemand.STATUS_OK] * 2 + [ValveDemand.STATUS_STALE_SETPOINT] * 3
     last = status[-1]
     assert last.status == ValveDemand.STATUS_STALE_SETPOINT
     assert list(last.output) == [0.0, 0.0] and list(last.spool_angle) == [0.0, 0.0]
@@ -229,6 +229,21 @@ def test_attitude_not_ready_gives_a_null_demand(node_factory, executor, flag):
     assert d.status == ValveDemand.STATUS_OK and np.any(np.abs(d.output) > 0)
 
 
+def test_the_setpoint_used_is_the_latest_at_or_before_the_attitude(node_factory, executor):
+    # The trajectory publishes a period ahead: attitude k pairs with setpoint k, not k + 1.
+    rig = Rig(node_factory, executor, controller='p')
+    rig.tick(2.0)
+    rig.send_setpoint(2.0, 1.0 * DEG, 0.0)
+    rig.send_setpoint(2.02, 3.0 * DEG, 0.0)
+    d = rig.send_attitude(2.0, 0.0, 0.0)
+    ld, la = _expected_lengths(1.0 * DEG, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(d.length_desired, ld, atol=1e-12)
+    rig.tick(2.02)
+    d = rig.send_attitude(2.02, 0.0, 0.0)
+    ld, la = _expected_lengths(3.0 * DEG, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(d.length_desired, ld, atol=1e-12)
+
+
 def test_invalid_gains_at_start_up_and_on_change(node_factory):
     with pytest.raises(InvalidParameterValueException, match='p.kp'):
         node_factory(ControllerNode, parameter_overrides=[Parameter('p.kp', value=-1.0)])
@@ -244,4 +259,4 @@ def test_invalid_gains_at_start_up_and_on_change(node_factory):
     bad_kind = node.set_parameters([Parameter('controller', value='lqr')])[0]
     assert not bad_kind.successful and 'lqr' in bad_kind.reason
     ok = node.set_parameters([Parameter('pi.ki', value=0.0), Parameter('controller', value='pi')])[0]
-    assert ok.successful and node._controller.ki == 0.0
+    assert ok.successful and node._gate.controller.ki == 0.0

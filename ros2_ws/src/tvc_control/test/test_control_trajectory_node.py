@@ -32,7 +32,8 @@ def test_start_time_anchors_the_rest(node_factory, executor):
     # 1.2 s into the rest, whatever the node missed.
     node = node_factory(TrajectoryNode, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
-        Parameter('start_time', value=0.0), Parameter('rest_duration', value=2.0)])
+        Parameter('start_time', value=0.0), Parameter('rest_duration', value=2.0),
+        Parameter('lookahead_periods', value=0)])
     probe = node_factory('probe')
     got = []
     probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
@@ -50,10 +51,36 @@ def test_start_time_anchors_the_rest(node_factory, executor):
     assert got[0].theta == 0.0 and got[-1].theta == pytest.approx(math.radians(10.0))
 
 
+def test_one_setpoint_per_clock_tick_a_period_ahead(node_factory, executor):
+    # Lock-step: every /clock tick gives the setpoint of the next period, stamped with it.
+    node = node_factory(TrajectoryNode, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
+        Parameter('start_time', value=0.0), Parameter('rest_duration', value=0.0)])
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
+    clock = probe.create_publisher(Clock, '/clock', 10)
+    assert spin_until(executor, lambda: clock.get_subscription_count() > 0
+                      and node.count_subscribers('attitude/setpoint') > 0)
+    ref = Trajectory(TrajectorySpec(kind='circle', amplitude=math.radians(10.0), rest_duration=0.0), H)
+    ticks = [0.02 * k for k in range(1, 41)]
+    for t in ticks:
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
+        n = len(got)
+        clock.publish(msg)
+        assert spin_until(executor, lambda: len(got) > n, timeout=3.0)
+    stamps = [round(_stamp(m), 6) for m in got]
+    assert stamps == [round(t + PERIOD, 6) for t in ticks]
+    for m, s in zip(got, stamps):
+        assert m.phi == pytest.approx(ref(s).phi)
+
+
 def test_sim_time_rest_then_circle(node_factory, executor):
     node = node_factory(TrajectoryNode, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
-        Parameter('rest_duration', value=2.0), Parameter('amplitude', value=math.radians(10.0))])
+        Parameter('rest_duration', value=2.0), Parameter('amplitude', value=math.radians(10.0)),
+        Parameter('lookahead_periods', value=0)])
     probe = node_factory('probe')
     got = []
     probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)

@@ -7,9 +7,15 @@ setpoint (inverse kinematics) and the actual ones from the measured attitude
 theta/phi), runs the controller of :mod:`tvc_control.controllers` and
 publishes ``valves/demand`` stamped with the attitude's stamp.
 
+The setpoint used for an attitude is the latest one stamped at or before the
+attitude's stamp (the trajectory node publishes each setpoint a period ahead,
+so in lock-step the pairing does not depend on arrival order).
+
 Fail-safe: a null demand (output 0, the valve at its null) with a status and a
-reason when the attitude or the setpoint is older than ``stale_periods``
-periods (message stamp vs the node clock), when no setpoint has arrived yet,
+reason when the attitude is older than ``stale_periods`` periods or the
+setpoint used older than ``setpoint_stale_periods`` (message stamp vs the node
+clock: a dead trajectory node nulls the valves within two periods), when no
+setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
 arriving.  Health on ``/diagnostics`` at about 1 Hz.
@@ -19,7 +25,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -29,20 +34,15 @@ from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import load_platform
 
 from .actuator_targets import ActuatorTargets
+from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate
 from .controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
 from .parameters import declare
 from .run_node import run
 
 _GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
                 'model_based': ('kv', 'ki', 'windup_limit')}
-_STAMP_TOLERANCE = 1.0e-6   # s: an input exactly stale_periods periods old is still fresh (float rounding)
 _REBUILD = {'controller', 'output_limit', 'load'} | {f'{k}.{g}' for k, gs in _GAIN_PARAMS.items() for g in gs}
 
-_NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
-
-
-def _seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class ControllerNode(Node):
@@ -78,21 +78,20 @@ class ControllerNode(Node):
         joint = declare(self, 'joint', 'gimbaled', 'platform joint', choices=JOINTS, read_only=True)
         declare(self, 'load', 'load1', 'payload for the model-based gravity compensation',
                 choices=tuple(self._platform.loads))
-        self._stale_periods = declare(self, 'stale_periods', 5,
-                                      'periods without attitude or setpoint before a null demand',
+        stale = declare(self, 'stale_periods', 5,
+                                      'periods without attitude before a null demand',
                                       lo=1, hi=10000)
+        setpoint_stale = declare(
+            self, 'setpoint_stale_periods', 2,
+            'periods the setpoint used may lag the attitude before a null demand', lo=1, hi=10000)
         rate = declare(self, 'rate', self._platform.daq.rate, 'Hz: control rate (default: DAQ rate)',
                        lo=1.0, hi=1000.0, read_only=True)
         self._period = 1.0 / rate
 
         self._targets = ActuatorTargets(PlatformKinematics(self._platform, joint))
-        self._controller = self._build({})
-        self._setpoint: AttitudeSetpoint | None = None
-        self._setpoint_invalid = ''
-        self._last_attitude: float | None = None   # stamp of the last valid attitude, s
-        self._last_actual = self._targets.kinematics.neutral_length.copy()   # m
+        self._gate = DemandGate(self._build({}), self._targets, self._period,
+                                stale, setpoint_stale)
         self._started: float | None = None   # first clock reading, s
-        self._reset_pending = False
         self.counts = {'demands': 0, 'null_demands': 0, 'rejected_attitude': 0, 'rejected_setpoint': 0,
                        'saturated': 0}
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
@@ -104,8 +103,8 @@ class ControllerNode(Node):
         self.create_timer(self._period, self._watchdog)
         self.create_timer(1.0, self._publish_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.get_logger().info(f'{self._controller.kind} controller on the {joint} joint, '
-                               f'stale after {self._stale_periods} periods of {self._period:g} s')
+        self.get_logger().info(f'{self._gate.controller.kind} controller on the {joint} joint, '
+                               f'stale after {stale} (attitude) / {setpoint_stale} (setpoint) periods of {self._period:g} s')
 
     # --- configuration --------------------------------------------------
     def _build(self, changes: dict):
@@ -127,66 +126,25 @@ class ControllerNode(Node):
                 controller = self._build(changes)
             except ValueError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
-            self._controller = controller   # a new controller starts with zero integrals
+            self._gate.controller = controller   # a new controller starts with zero integrals
             self.get_logger().info(f'parameters changed: {sorted(changes)}; {controller.kind} controller rebuilt')
-        self._stale_periods = changes.get('stale_periods', self._stale_periods)
+        self._gate.stale_periods = changes.get('stale_periods', self._gate.stale_periods)
+        self._gate.setpoint_stale_periods = changes.get('setpoint_stale_periods',
+                                                        self._gate.setpoint_stale_periods)
         return SetParametersResult(successful=True)
 
     # --- inputs ------------------------------------------------------------
     def _on_setpoint(self, msg: AttitudeSetpoint) -> None:
-        values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
-        if not all(math.isfinite(v) for v in values):
+        why = self._gate.on_setpoint(msg)
+        if why:
             self.counts['rejected_setpoint'] += 1
-            self._setpoint_invalid = f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
-            self.get_logger().warning(self._setpoint_invalid, throttle_duration_sec=1.0)
-            return
-        self._setpoint, self._setpoint_invalid = msg, ''
+            self.get_logger().warning(why, throttle_duration_sec=1.0)
 
     def _on_attitude(self, msg: Attitude) -> None:
-        stamp = _seconds(msg.header.stamp)
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
         if not all(math.isfinite(v) for v in values):
             self.counts['rejected_attitude'] += 1
-            why = f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}'
-            self.get_logger().warning(why, throttle_duration_sec=1.0)
-            self._null(msg.header.stamp, ValveDemand.STATUS_INVALID_INPUT, why)
-            return
-        now = self._now()
-        limit = self._stale_periods * self._period
-        q = self._targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
-        actual = self._last_actual = self._targets.actual_lengths(q)
-        sp = self._setpoint
-        desired = (self._targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
-                   if sp is not None and not self._setpoint_invalid else None)
-        dt = stamp - self._last_attitude if self._last_attitude is not None else self._period
-        self._last_attitude = stamp
-        status, why = ValveDemand.STATUS_OK, ''
-        if self._setpoint_invalid:
-            status, why = ValveDemand.STATUS_INVALID_INPUT, self._setpoint_invalid
-        elif sp is None:
-            status, why = ValveDemand.STATUS_NOT_READY, 'no setpoint received yet'
-        elif now is not None and now - stamp > limit + _STAMP_TOLERANCE:
-            status, why = ValveDemand.STATUS_STALE_FEEDBACK, \
-                f'attitude is {now - stamp:.3f} s old (limit {limit:.3f} s)'
-        elif now is not None and now - _seconds(sp.header.stamp) > limit + _STAMP_TOLERANCE:
-            status, why = ValveDemand.STATUS_STALE_SETPOINT, \
-                f'setpoint is {now - _seconds(sp.header.stamp):.3f} s old (limit {limit:.3f} s)'
-        elif msg.status & _NOT_USABLE:
-            # Before its at-rest calibration the estimate drifts with the gyro bias;
-            # acting on it would move the table and spoil the calibration (sec. 5.4.1).
-            status, why = ValveDemand.STATUS_NOT_READY, \
-                f'attitude source not ready (status flags 0x{msg.status:x})'
-        if status != ValveDemand.STATUS_OK:
-            self._null(msg.header.stamp, status, why, desired, actual)
-            return
-        if self._reset_pending:
-            self._controller.reset()
-            self._reset_pending = False
-        if not 0.0 < dt <= limit + _STAMP_TOLERANCE:           # first message, a repeated stamp, or after a gap
-            dt = self._period
-        error = desired.lengths - actual
-        output = self._controller.update(error, dt, desired)
-        self._publish(msg.header.stamp, output, desired.lengths, actual, ValveDemand.STATUS_OK, '')
+        self._publish(msg.header.stamp, self._gate.on_attitude(msg, self._now()))
 
     # --- outputs -----------------------------------------------------------
     def _now(self) -> float | None:
@@ -194,37 +152,27 @@ class ControllerNode(Node):
         ns = self.get_clock().now().nanoseconds
         return ns * 1e-9 if ns else None
 
-    def _null(self, stamp, status: int, why: str, desired=None, actual=None) -> None:
-        """Publish output 0 (valves at the null: the actuators hold).
-
-        Unknown lengths are filled, not NaN: the actual length by the last
-        valid measurement (the neutral length before any), the desired one by
-        the actual (the null demand asks to hold where the table is).
-        """
-        self.get_logger().warning(f'null demand: {why}', throttle_duration_sec=1.0)
-        self._reset_pending = True
-        actual = self._last_actual if actual is None else actual
-        self._publish(stamp, np.zeros(2), actual if desired is None else desired.lengths, actual, status, why)
-
-    def _publish(self, stamp, output: np.ndarray, desired: np.ndarray, actual: np.ndarray,
-                 status: int, why: str) -> None:
-        limit = self._controller.output_limit
+    def _publish(self, stamp, d: Demand) -> None:
+        """Publish one demand (a null one is logged, throttled)."""
+        if d.status != ValveDemand.STATUS_OK:
+            self.get_logger().warning(f'null demand: {d.reason}', throttle_duration_sec=1.0)
+        limit = self._gate.controller.output_limit
         msg = ValveDemand()
         msg.header.stamp = stamp
         msg.header.frame_id = ''
-        msg.output = [float(u) for u in output]
-        msg.spool_angle = [float(u) * self._platform.valve.rad_per_output_unit for u in output]
-        msg.length_desired = [float(v) for v in desired]
-        msg.length_actual = [float(v) for v in actual]
-        msg.length_error = [float(d - a) for d, a in zip(desired, actual)]
-        saturated = [bool(abs(u) >= limit) for u in output]
+        msg.output = [float(u) for u in d.output]
+        msg.spool_angle = [float(u) * self._platform.valve.rad_per_output_unit for u in d.output]
+        msg.length_desired = [float(v) for v in d.desired]
+        msg.length_actual = [float(v) for v in d.actual]
+        msg.length_error = [float(a - b) for a, b in zip(d.desired, d.actual)]
+        saturated = [bool(abs(u) >= limit) for u in d.output]
         msg.saturated = saturated
-        msg.status, msg.reason = status, why
+        msg.status, msg.reason = d.status, d.reason
         self._pub.publish(msg)
         self.counts['demands'] += 1
-        self.counts['null_demands'] += status != ValveDemand.STATUS_OK
+        self.counts['null_demands'] += d.status != ValveDemand.STATUS_OK
         self.counts['saturated'] += any(saturated)
-        self._last_status, self._last_reason = status, why
+        self._last_status, self._last_reason = d.status, d.reason
 
     def _watchdog(self) -> None:
         now = self._now()
@@ -232,13 +180,13 @@ class ControllerNode(Node):
             return
         if self._started is None:
             self._started = now
-        last = self._last_attitude if self._last_attitude is not None else self._started
-        limit = self._stale_periods * self._period
-        if now - last > limit + _STAMP_TOLERANCE:
-            stamp = self.get_clock().now().to_msg()
-            what = 'no attitude received' if self._last_attitude is None else 'no attitude'
-            self._null(stamp, ValveDemand.STATUS_STALE_FEEDBACK,
-                       f'{what} for {now - last:.3f} s (limit {limit:.3f} s)')
+        heard = self._gate.last_attitude
+        last = heard if heard is not None else self._started
+        limit = self._gate.limit
+        if now - last > limit + STAMP_TOLERANCE:
+            what = 'no attitude received' if heard is None else 'no attitude'
+            self._publish(self.get_clock().now().to_msg(), self._gate.null(
+                ValveDemand.STATUS_STALE_FEEDBACK, f'{what} for {now - last:.3f} s (limit {limit:.3f} s)'))
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus()
@@ -246,7 +194,7 @@ class ControllerNode(Node):
         status.hardware_id = 'tvc_control'
         status.level = DiagnosticStatus.OK if self._last_status == ValveDemand.STATUS_OK else DiagnosticStatus.WARN
         status.message = self._last_reason or 'ok'
-        status.values = [KeyValue(key='controller', value=self._controller.kind)] + \
+        status.values = [KeyValue(key='controller', value=self._gate.controller.kind)] + \
             [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()

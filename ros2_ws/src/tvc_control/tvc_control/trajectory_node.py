@@ -1,12 +1,15 @@
 """``ros2 run tvc_control trajectory``: publishes ``attitude/setpoint`` on the node clock.
 
-A timer at ``rate`` (default ``platform.daq.rate``) on the node clock (sim time
-honoured: with ``use_sim_time`` it advances with ``/clock``) evaluates the
-trajectory of :mod:`tvc_control.trajectories` at ``t = now - t0``, ``t0`` being
+A timer at ``rate`` (default ``platform.daq.rate``) on the node clock, or under
+``use_sim_time`` each ``/clock`` tick, publishes the setpoint of
+``now + lookahead_periods`` periods, stamped with that time (the controller pairs
+an attitude with the latest setpoint stamped at or before it); the trajectory of
+:mod:`tvc_control.trajectories` is evaluated at ``t = stamp - t0``, ``t0`` being
 ``start_time`` when it is set (>= 0; the lock-step graph sets 0, where the
 plant's /clock begins, so the rest lines up with the estimator's at-rest
 calibration) and the first non-zero clock reading otherwise (e.g. a bag's
-/clock), so the rest at the vertical also happens in simulation.  Setpoints outside the actuators' stroke are clipped
+/clock), so the rest at the vertical also happens in simulation.  Setpoints
+outside the actuators' stroke are clipped
 (``clipped = true``) or rejected (not published), by ``out_of_reach``.
 Changing a trajectory parameter at run time restarts the trajectory (rest
 first).
@@ -18,7 +21,9 @@ import math
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.duration import Duration
 from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
 
 from tvc_interfaces.msg import AttitudeSetpoint
 from tvc_model.kinematics import JOINTS, PlatformKinematics
@@ -82,7 +87,18 @@ class TrajectoryNode(Node):
                                  if start_time >= 0.0 else None)
         self.rejected = 0
         self._pub = self.create_publisher(AttitudeSetpoint, 'attitude/setpoint', 10)
-        self._timer = self.create_timer(1.0 / rate, self._tick)
+        lookahead = declare(self, 'lookahead_periods', 1, 'publish each setpoint this many periods '
+                            'ahead of the clock, so it is there before the attitude it pairs with',
+                            lo=0, hi=50, read_only=True)
+        self._lead = Duration(nanoseconds=int(round(lookahead * 1e9 / rate)))
+        if self.get_parameter('use_sim_time').value:
+            # one setpoint per /clock tick: a sim-time timer skips ticks when the clock steps
+            # by exactly its period (lock-step), which would make the setpoint lag at random
+            # (the message's time: the node clock may not have taken it yet)
+            self.create_subscription(Clock, '/clock', lambda m: self._tick(
+                Time.from_msg(m.clock, clock_type=self.get_clock().clock_type)), 10)
+        else:
+            self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now()))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(f'{self._trajectory.spec} on the {joint} joint at {rate:g} Hz, '
                                f'out_of_reach={self._reach.mode}')
@@ -107,10 +123,11 @@ class TrajectoryNode(Node):
         self.get_logger().info(f'parameters changed; restarting {trajectory.spec}')
         return SetParametersResult(successful=True)
 
-    def _tick(self) -> None:
-        now = self.get_clock().now()
-        if now.nanoseconds == 0:            # sim time and no /clock yet
+    def _tick(self, clock: Time) -> None:
+        """Publish the setpoint for ``clock`` + lookahead."""
+        if clock.nanoseconds == 0:          # sim time and no /clock yet
             return
+        now = clock + self._lead
         if self._t0 is None or now < self._t0:   # first reading, or time jumped back (sim reset)
             self._t0 = now
         t = (now - self._t0).nanoseconds * 1e-9

@@ -1,0 +1,178 @@
+"""From attitudes and setpoints to valve demands: the controller node's logic, without ROS.
+
+:class:`DemandGate` pairs each attitude with its setpoint, refuses what must not
+be acted on (a null demand with a status and a reason) and runs the controller
+core otherwise.  ``ControllerNode`` wraps it; the offline replay
+(``tvc_bringup replay``) runs the very same object over a bag.
+
+Pairing: the setpoint used for an attitude is the latest valid one stamped at
+or before the attitude's stamp.  The trajectory node publishes each setpoint a
+period ahead, so in lock-step the pairing does not depend on which of the two
+messages arrives first.
+
+Null demand (output 0: the valves at their null, the actuators hold) when
+an input is non-finite, no setpoint applies yet, the attitude is older than
+``stale_periods`` periods or the setpoint used older than
+``setpoint_stale_periods`` (stamps against the node clock), or the attitude
+source is still initialising or degraded (acting on an uncalibrated estimate
+would move the table and spoil the at-rest calibration, sec. 5.4.1).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from tvc_interfaces.msg import Attitude, ValveDemand
+
+from .actuator_targets import ActuatorTargets
+
+NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
+STAMP_TOLERANCE = 1.0e-6   # s: an input exactly at the stale limit is still fresh (float rounding)
+SETPOINT_BUFFER = 16       # setpoints kept: the trajectory runs at most a few periods ahead
+
+
+def stamp_seconds(header) -> float:
+    """A ``std_msgs/Header``'s stamp, s."""
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+@dataclass
+class Demand:
+    """What the controller publishes for one attitude.
+
+    Attributes
+    ----------
+    status : int
+        ``ValveDemand.STATUS_*``.
+    reason : str
+        Why the demand is null ('' when OK).
+    output : ndarray, shape (2,)
+        Controller units (0 when null).
+    desired, actual : ndarray, shape (2,)
+        Actuator lengths, m; a null demand holds where the table is (desired = actual).
+    """
+
+    status: int
+    reason: str
+    output: np.ndarray
+    desired: np.ndarray
+    actual: np.ndarray
+
+
+class DemandGate:
+    """Per-attitude logic around a controller core.
+
+    Parameters
+    ----------
+    controller
+        From :func:`tvc_control.controllers.make_controller`.
+    targets : ActuatorTargets
+        Inverse kinematics of the platform.
+    period : float
+        Control period, s.
+    stale_periods, setpoint_stale_periods : int
+        Staleness limits of the attitude and of the setpoint used, in periods.
+    """
+
+    def __init__(self, controller, targets: ActuatorTargets, period: float, stale_periods: int,
+                 setpoint_stale_periods: int):
+        self.controller, self.targets, self.period = controller, targets, period
+        self.stale_periods, self.setpoint_stale_periods = stale_periods, setpoint_stale_periods
+        self.setpoints: deque = deque(maxlen=SETPOINT_BUFFER)
+        self.setpoint_invalid = ''
+        self.last_attitude: float | None = None    # stamp of the last finite attitude, s
+        self.last_actual = targets.kinematics.neutral_length.copy()
+        self.reset_pending = False
+
+    @property
+    def limit(self) -> float:
+        """Attitude staleness limit, s."""
+        return self.stale_periods * self.period
+
+    @property
+    def setpoint_limit(self) -> float:
+        """Setpoint staleness limit, s."""
+        return self.setpoint_stale_periods * self.period
+
+    def on_setpoint(self, msg) -> str:
+        """Keep a setpoint; returns '' or why it was rejected (non-finite)."""
+        values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
+        if not all(math.isfinite(v) for v in values):
+            self.setpoint_invalid = f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
+            return self.setpoint_invalid
+        self.setpoints.append(msg)
+        self.setpoint_invalid = ''
+        return ''
+
+    def setpoint_for(self, stamp: float):
+        """The latest setpoint stamped at or before ``stamp`` (s), or None."""
+        best, best_t = None, -math.inf
+        for sp in self.setpoints:
+            t = stamp_seconds(sp.header)
+            if best_t <= t <= stamp + STAMP_TOLERANCE:
+                best, best_t = sp, t
+        return best
+
+    def on_attitude(self, msg, now: float | None) -> Demand:
+        """The demand for one attitude; ``now`` is the node clock, s (None before any clock)."""
+        stamp = stamp_seconds(msg.header)
+        values = (msg.theta, msg.phi, msg.alpha, msg.beta)
+        if not all(math.isfinite(v) for v in values):
+            return self._null(ValveDemand.STATUS_INVALID_INPUT,
+                              f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}')
+        q = self.targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
+        actual = self.last_actual = self.targets.actual_lengths(q)
+        sp = self.setpoint_for(stamp)
+        desired = (self.targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
+                   if sp is not None and not self.setpoint_invalid else None)
+        dt = stamp - self.last_attitude if self.last_attitude is not None else self.period
+        self.last_attitude = stamp
+        status, why = ValveDemand.STATUS_OK, ''
+        if self.setpoint_invalid:
+            status, why = ValveDemand.STATUS_INVALID_INPUT, self.setpoint_invalid
+        elif sp is None:
+            status, why = ValveDemand.STATUS_NOT_READY, 'no setpoint received yet'
+        elif now is not None and now - stamp > self.limit + STAMP_TOLERANCE:
+            status, why = ValveDemand.STATUS_STALE_FEEDBACK, \
+                f'attitude is {now - stamp:.3f} s old (limit {self.limit:.3f} s)'
+        elif now is not None and now - stamp_seconds(sp.header) > self.setpoint_limit + STAMP_TOLERANCE:
+            age = now - stamp_seconds(sp.header)
+            status, why = ValveDemand.STATUS_STALE_SETPOINT, \
+                f'setpoint is {age:.3f} s old (limit {self.setpoint_limit:.3f} s)'
+        elif msg.status & NOT_USABLE:
+            status, why = ValveDemand.STATUS_NOT_READY, \
+                f'attitude source not ready (status flags 0x{msg.status:x})'
+        if status != ValveDemand.STATUS_OK:
+            return self._null(status, why, desired, actual)
+        if self.reset_pending:
+            self.controller.reset()
+            self.reset_pending = False
+        if not 0.0 < dt <= self.limit + STAMP_TOLERANCE:    # first message, a repeated stamp, or after a gap
+            dt = self.period
+        output = self.controller.update(desired.lengths - actual, dt, desired)
+        return Demand(ValveDemand.STATUS_OK, '', np.asarray(output, dtype=float), desired.lengths, actual)
+
+    def null(self, status: int, why: str) -> Demand:
+        """A null demand not tied to an attitude (the node's watchdog)."""
+        return self._null(status, why)
+
+    def _null(self, status: int, why: str, desired=None, actual=None) -> Demand:
+        self.reset_pending = True
+        actual = self.last_actual if actual is None else actual
+        return Demand(status, why, np.zeros(2), actual if desired is None else desired.lengths, actual)
+
+    def snapshot(self) -> tuple:
+        """State to :meth:`restore` (the replay tries alternatives)."""
+        integral = getattr(self.controller, 'integral', None)
+        return (tuple(self.setpoints), self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
+                self.reset_pending, None if integral is None else integral.copy())
+
+    def restore(self, s: tuple) -> None:
+        self.setpoints = deque(s[0], maxlen=SETPOINT_BUFFER)
+        self.setpoint_invalid, self.last_attitude, self.last_actual, self.reset_pending = s[1:5]
+        if s[5] is not None:
+            self.controller.integral = s[5].copy()
