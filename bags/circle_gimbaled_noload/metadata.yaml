@@ -5,8 +5,30 @@ rosbag2_bagfile_information:
     nanoseconds: 5000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2503
+  message_count: 2425
   topics_with_message_count:
+  - topic_metadata:
+      name: /diagnostics
+      type: diagnostic_msgs/msg/DiagnosticArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+    message_count: 19
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
@@ -104,28 +126,6 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_152b7d3cfcd9c2feee849659b8a7ccf93ddfcc0d90ca14676650309ad1073b79
     message_count: 251
   - topic_metadata:
-      name: /diagnostics
-      type: diagnostic_msgs/msg/DiagnosticArray
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 22
-  - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
       serialization_format: cdr
@@ -212,7 +212,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
-    message_count: 201
+    message_count: 126
   - topic_metadata:
       name: /tvc/gimbal/joint_states
       type: sensor_msgs/msg/JointState
@@ -333,6 +333,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 5000000000
-    message_count: 2503
+    message_count: 2425
   custom_data: null
   ros_distro: jazzy
