@@ -44,7 +44,7 @@ def test_bag_decodes_with_two_independent_readers(name):
     assert first_truth['mcap'][1] == pytest.approx(first_truth['rosbags'][1], abs=0)
 
 
-@pytest.mark.parametrize('name', ['circle_gimbaled', 'circle_homokinetic', 'two_point_gimbaled'])
+@pytest.mark.parametrize('name', NAMES)
 def test_report_figures_from_reference_bags(name, tmp_path):
     joint = 'homokinetic' if 'homokinetic' in name else 'gimbaled'
     m = report(BAGS / name, tmp_path, joint=joint)
