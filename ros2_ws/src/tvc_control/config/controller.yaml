@@ -26,4 +26,4 @@
     joint: gimbaled             # gimbaled (actual lengths from alpha/beta) | homokinetic (from theta/phi)
     load: load1                 # none | load1 | load2 (gravity compensation of model_based)
     stale_periods: 5            # periods without attitude -> null demand
-    setpoint_stale_periods: 2   # periods the setpoint used may lag the node clock -> null demand
+    setpoint_stale_periods: 2   # periods the setpoint used may lag the attitude -> null demand

@@ -12,9 +12,10 @@ attitude's stamp (the trajectory node publishes each setpoint a period ahead,
 so in lock-step the pairing does not depend on arrival order).
 
 Fail-safe: a null demand (output 0, the valve at its null) with a status and a
-reason when the attitude is older than ``stale_periods`` periods or the
-setpoint used older than ``setpoint_stale_periods`` (message stamp vs the node
-clock: a dead trajectory node nulls the valves within two periods), when no
+reason when the attitude is older than ``stale_periods`` periods (message
+stamp vs the node clock) or the setpoint used lags the attitude by more than
+``setpoint_stale_periods`` (stamp vs stamp: a dead trajectory node nulls the
+valves within two periods), when no
 setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop

@@ -12,8 +12,10 @@ messages arrives first.
 
 Null demand (output 0: the valves at their null, the actuators hold) when
 an input is non-finite, no setpoint applies yet, the attitude is older than
-``stale_periods`` periods or the setpoint used older than
-``setpoint_stale_periods`` (stamps against the node clock), or the attitude
+``stale_periods`` periods (its stamp against the node clock) or the setpoint
+used more than ``setpoint_stale_periods`` older than the attitude (stamp
+against stamp: in real time the attitude's transport delay, already bounded by
+``stale_periods``, must not age the setpoint too), or the attitude
 source is still initialising or degraded (acting on an uncalibrated estimate
 would move the table and spoil the at-rest calibration, sec. 5.4.1).
 """
@@ -139,10 +141,10 @@ class DemandGate:
         elif now is not None and now - stamp > self.limit + STAMP_TOLERANCE:
             status, why = ValveDemand.STATUS_STALE_FEEDBACK, \
                 f'attitude is {now - stamp:.3f} s old (limit {self.limit:.3f} s)'
-        elif now is not None and now - stamp_seconds(sp.header) > self.setpoint_limit + STAMP_TOLERANCE:
-            age = now - stamp_seconds(sp.header)
+        elif stamp - stamp_seconds(sp.header) > self.setpoint_limit + STAMP_TOLERANCE:
+            lag = stamp - stamp_seconds(sp.header)
             status, why = ValveDemand.STATUS_STALE_SETPOINT, \
-                f'setpoint is {age:.3f} s old (limit {self.setpoint_limit:.3f} s)'
+                f'setpoint is {lag:.3f} s older than the attitude (limit {self.setpoint_limit:.3f} s)'
         elif msg.status & NOT_USABLE:
             status, why = ValveDemand.STATUS_NOT_READY, \
                 f'attitude source not ready (status flags 0x{msg.status:x})'
