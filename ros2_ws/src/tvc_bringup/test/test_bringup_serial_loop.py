@@ -35,7 +35,10 @@ commands arrive after their period and are dropped (the spools then finish the
 previous profile; after 2 periods the DAQ watchdog nulls them).  A factor 2 and
 0.5 deg absorb this; a loop that does not track (table at rest: 10 deg, or
 following a period late throughout) does not pass.  The wall-clock limits are
-generous timeouts only (no timing assertion).
+generous timeouts only.  A run in which the host could not even run the
+emulator at 50 Hz (more than MAX_MISSED of its sample instants missed) says
+nothing about the loop: it is repeated once, then the test is skipped with the
+figure.
 """
 
 from __future__ import annotations
@@ -46,12 +49,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message
 from tvc_bags.metrics import SETTLE_TIME, period, steady_mask, tracking_error
 from tvc_bags.reader import BagReader
 from tvc_bags.series import Series, load_series
-from tvc_daq_bridge.emulator import DaqEmulator
+from tvc_daq_bridge.emulator import DaqEmulator, EmulatorStats
 from tvc_model.params import load_platform
 from tvc_testing.fixtures import ros_env
 
@@ -72,6 +76,11 @@ REST_S = 5.0
 FACTOR, MARGIN_DEG = 2.0, 0.5             # tolerance on the serial loop's steady max (module docstring)
 WALL = 45.0                               # s: generous limit of each wait on a loaded machine
 CHAIN_UP = 25                             # valve frames the emulator receives before the circle starts
+NAMESPACE = 'tvc'
+#: A run is valid when the emulator (the test's DAQ, in this process) kept at least 98 % of its
+#: sample instants during the trajectory: a host too loaded for that cannot run the rig's 50 Hz loop,
+#: whatever the nodes do.  Runs that are not valid are repeated, then the test is skipped.
+MAX_MISSED, ATTEMPTS = 0.02, 2
 
 
 def _window(s: Series) -> tuple[np.ndarray, np.ndarray, float]:
@@ -111,14 +120,18 @@ def _wait(predicate, timeout: float) -> bool:
     return predicate()
 
 
-def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_domain):
-    link, bag = tmp_path / 'daq', tmp_path / 'bag'
+def _run(directory: Path, domain: int) -> tuple[Path, EmulatorStats, float]:
+    """One real-time run of the circle; returns the bag, the emulator's counters and the fraction
+    of its sample instants the emulator missed from the trajectory's start on."""
+    directory.mkdir()
+    link, bag = directory / 'daq', directory / 'bag'
     platform = load_platform()
     platform.load('load1')
     emu = DaqEmulator(platform, 'gimbaled', 'load1', link=str(link))
     opts = parse_launch_arguments(['joint:=gimbaled', 'load:=load1', 'attitude_source:=encoders',
                                    f'port:={link}', 'trajectory:=circle', 'controller:=p',
-                                   f'trajectory.rest_duration:={REST_S}', 'record:=true', f'bag:={bag}'])
+                                   f'trajectory.rest_duration:={REST_S}', 'record:=true', f'bag:={bag}',
+                                   f'namespace:={NAMESPACE}'])
     lines: list[str] = []
     started = threading.Event()            # the trajectory node is up: its clock starts the rest
     recorded = threading.Event()           # the recorder subscribed to the setpoints
@@ -130,20 +143,22 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         if line.startswith('[recorder]') and 'subscribed to' in line and 'attitude/setpoint' in line:
             recorded.set()
 
-    graph = Graph(hardware_graph(opts, share_directory), opts.namespace, env=ros_env(ros_domain), echo=echo)
+    graph = Graph(hardware_graph(opts, share_directory), opts.namespace, env=ros_env(domain), echo=echo)
     try:
         emu.start()
         # everything but the trajectory: the loop closes (null commands answer the samples) first,
         # so the whole trajectory, rest included, runs through a running loop
         graph.start(only=[n.name for n in graph.nodes if n.name != 'trajectory'])
         assert _wait(lambda: len(emu.received) >= CHAIN_UP, WALL), \
-            'the bridge -> encoders -> controller -> planner -> bridge chain did not come up'
+            ('the bridge -> encoders -> controller -> planner -> bridge chain did not come up '
+             f'(exit codes: { {n: p.poll() for n, p in graph.procs.items()} })')
         graph.start(only=['trajectory'])
         assert started.wait(WALL), 'the trajectory node did not start'
-        t_start = time.monotonic()
+        t_start, ticks0, skipped0 = time.monotonic(), emu.stats.ticks, emu.stats.samples_skipped
         assert recorded.wait(WALL), 'the recorder did not subscribe to the setpoints'
         assert time.monotonic() - t_start < REST_S - 0.5, 'the recorder subscribed after the rest'
         time.sleep(max(t_start + REST_S + WINDOW_S + 0.5 - time.monotonic(), 0.0))
+        missed = (emu.stats.samples_skipped - skipped0) / max(emu.stats.ticks - ticks0, 1)
         assert all(p.poll() is None for p in graph.procs.values()), \
             f'a node exited: { {n: p.poll() for n, p in graph.procs.items()} }'
     finally:
@@ -152,9 +167,20 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         finally:
             emu.stop()
             print('\n'.join(lines[-60:]))           # shown when the test fails
-    stats = emu.stats
+    return bag, emu.stats, missed
 
-    serial, direct = load_series(bag, opts.namespace), load_series(REFERENCE)
+
+def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_domain):
+    for attempt in range(ATTEMPTS):
+        bag, stats, missed = _run(tmp_path / f'run{attempt}', ros_domain)
+        print(f'run {attempt}: the emulator missed {100 * missed:.1f} % of its sample instants')
+        if missed <= MAX_MISSED:
+            break
+    else:
+        pytest.skip(f'the host could not run the DAQ emulator in real time: it missed {100 * missed:.1f} % '
+                    f'(> {100 * MAX_MISSED:.0f} %) of its sample instants in each of {ATTEMPTS} runs')
+
+    serial, direct = load_series(bag, NAMESPACE), load_series(REFERENCE)
     t_s, e_s, step_s = _window(serial)
     t_d, e_d, step_d = _window(direct)
     t_ref, e_ref = tracking_error(direct)
