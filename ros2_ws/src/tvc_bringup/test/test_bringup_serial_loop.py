@@ -19,22 +19,27 @@ the run's bag:
   error, no resynchronisation on a clean pty), and every sequence gap is a
   sample the emulator did not send.
 
-What made the serial loop track on a loaded machine: the emulator's DAQ clock
-must stay on the wall clock when the host starves it, as the firmware's timer
-does (the bridge maps the DAQ clock with a running minimum and a bounded
+What made the serial loop track on a loaded machine: (1) the emulator's DAQ
+clock must stay on the wall clock when the host starves it, as the firmware's
+timer does (the bridge maps the DAQ clock with a running minimum and a bounded
 drift: a DAQ clock that lost 0.3 s made every stamp 0.3 s old, the controller
-nulled its demands as stale feedback); the second test checks that.
+nulled its demands as stale feedback); the second test checks that.  (2) The
+controller ages the setpoint it uses against the attitude's stamp, not the node
+clock (the attitude's transport delay nulled a quarter of the circle's demands
+as stale setpoints; tvc_control test_control_demand_gate.py).
 
 Tolerance: serial max <= 2 x direct max + 0.5 deg.  The two loops share plant
-model, controller, planner and valve-controller model, and in both a command
-answering sample k is executed from t_k; what differs is the scheduling.  In
-real time the controller pairs an attitude with whichever setpoint arrived last
-(the trajectory's timer has its own phase: up to one period, 0.63 deg of the
-circle's 10 deg x pi rad/s x 20 ms), and on a loaded 2-core machine some
-commands arrive after their period and are dropped (the spools then finish the
-previous profile; after 2 periods the DAQ watchdog nulls them).  A factor 2 and
-0.5 deg absorb this; a loop that does not track (table at rest: 10 deg, or
-following a period late throughout) does not pass.  The wall-clock limits are
+model, controller, planner and valve-controller model; in both a command
+answering sample k is executed from t_k and the controller pairs an attitude
+with the latest setpoint stamped at or before it.  What differs is the
+scheduling: in real time the trajectory's timer has its own phase (the setpoint
+used is up to a period older, 0.63 deg of the circle's 10 deg x pi rad/s x
+20 ms), and on a loaded 2-core machine some commands arrive after their period
+and are dropped (the spools finish the previous profile; after 2 periods the
+DAQ watchdog nulls them).  A factor 2 and 0.5 deg absorb this (measured:
+0.95-1.07 deg against 0.91 deg, also with two busy loops beside the test); a
+loop that does not track does not pass (table at rest: 10 deg; demands nulled
+for part of the circle, as before fix (2): 10 deg).  The wall-clock limits are
 generous timeouts only.  A run in which the host could not even run the
 emulator at 50 Hz (more than MAX_MISSED of its sample instants missed) says
 nothing about the loop: it is repeated once, then the test is skipped with the
