@@ -28,18 +28,22 @@ controller ages the setpoint it uses against the attitude's stamp, not the node
 clock (the attitude's transport delay nulled a quarter of the circle's demands
 as stale setpoints; tvc_control test_control_demand_gate.py).
 
-Tolerance: serial max <= 2 x direct max + 0.5 deg.  The two loops share plant
-model, controller, planner and valve-controller model; in both a command
-answering sample k is executed from t_k and the controller pairs an attitude
-with the latest setpoint stamped at or before it.  What differs is the
-scheduling: in real time the trajectory's timer has its own phase (the setpoint
-used is up to a period older, 0.63 deg of the circle's 10 deg x pi rad/s x
-20 ms), and on a loaded 2-core machine some commands arrive after their period
-and are dropped (the spools finish the previous profile; after 2 periods the
-DAQ watchdog nulls them).  A factor 2 and 0.5 deg absorb this (measured:
-0.95-1.07 deg against 0.91 deg, also with two busy loops beside the test); a
-loop that does not track does not pass (table at rest: 10 deg; demands nulled
-for part of the circle, as before fix (2): 10 deg).  The wall-clock limits are
+Tolerance: serial rms <= 2 x direct rms + 0.25 deg, serial max <= 2 x direct
+max + 0.5 deg + HICCUP_DEG.  The two loops share plant model, controller,
+planner and valve-controller model; in both a command answering sample k is
+executed from t_k and the controller pairs an attitude with the latest
+setpoint stamped at or before it.  What differs is the scheduling: in real
+time the trajectory's timer has its own phase (the setpoint used is up to a
+period older: 0.63 deg of the circle, sin(10 deg) x pi rad/s x 20 ms), and on a
+loaded 2-core machine some commands arrive after their period and are dropped
+(the spools finish the previous profile; after WATCHDOG_PERIODS periods the DAQ
+watchdog nulls them).  Factor 2 and the margins absorb the first; HICCUP_DEG
+(1.9 deg: the setpoint's travel over WATCHDOG_PERIODS periods) one burst of
+late commands at the worst moment of the window, which sets the max, not the
+rms.  Measured: max 0.94-2.9 deg, rms 0.57-0.85 deg against 0.91 / 0.57 deg,
+also with two busy loops beside the test.  A loop that does not track fails
+both (table at rest: 10 deg; demands nulled for part of the circle, as before
+fix (2): 10-18 deg max, 4-11 deg rms).  The wall-clock limits are
 generous timeouts only.  A run in which the host could not even run the
 emulator at 50 Hz (more than MAX_MISSED of its sample instants missed) says
 nothing about the loop: it is repeated once, then the test is skipped with the
@@ -61,6 +65,7 @@ from tvc_bags.metrics import SETTLE_TIME, period, steady_mask, tracking_error
 from tvc_bags.reader import BagReader
 from tvc_bags.series import Series, load_series
 from tvc_daq_bridge.emulator import DaqEmulator, EmulatorStats
+from tvc_daq_bridge.protocol import WATCHDOG_PERIODS
 from tvc_model.params import load_platform
 from tvc_testing.fixtures import ros_env
 
@@ -78,7 +83,11 @@ WINDOW_S = CIRCLE_S + HOLD_S              # s after the step to the circle that 
 #: controller, which discover the trajectory's topic after the node starts (1.5-2 s here, more under
 #: load), have it before the step (the rest has no effect on how the circle is tracked)
 REST_S = 5.0
-FACTOR, MARGIN_DEG = 2.0, 0.5             # tolerance on the serial loop's steady max (module docstring)
+FACTOR, MARGIN_DEG, RMS_MARGIN_DEG = 2.0, 0.5, 0.25   # tolerances (module docstring)
+AMPLITUDE, ANGULAR_RATE = math.radians(10.0), math.pi   # rad, rad/s: the circle (trajectory.yaml)
+#: deg the setpoint's axis travels while one host hiccup leaves the spools on stale profiles: the
+#: DAQ watchdog takes over after WATCHDOG_PERIODS periods without a command
+HICCUP_DEG = math.degrees(math.sin(AMPLITUDE) * ANGULAR_RATE * WATCHDOG_PERIODS / RATE)
 WALL = 45.0                               # s: generous limit of each wait on a loaded machine
 CHAIN_UP = 25                             # valve frames the emulator receives before the circle starts
 NAMESPACE = 'tvc'
@@ -221,8 +230,10 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
     # the setpoint went round the circle (270 deg after the settling time), and so did the table
     for topic, sweep in sweeps.items():
         assert sweep > 1.25 * math.pi, f'{topic}: azimuth swept {math.degrees(sweep):.0f} deg of the circle'
-    assert max_s <= FACTOR * max_d + MARGIN_DEG, \
-        f'serial loop steady max error {max_s:.3f} deg > {FACTOR} x {max_d:.3f} + {MARGIN_DEG} deg'
+    assert rms_s <= FACTOR * rms_d + RMS_MARGIN_DEG, \
+        f'serial loop steady rms error {rms_s:.3f} deg > {FACTOR} x {rms_d:.3f} + {RMS_MARGIN_DEG} deg'
+    assert max_s <= FACTOR * max_d + MARGIN_DEG + HICCUP_DEG, \
+        f'serial loop steady max error {max_s:.3f} deg > {FACTOR} x {max_d:.3f} + {MARGIN_DEG} + {HICCUP_DEG:.2f} deg'
     # 50 Hz sample sets: the stamps (DAQ clock mapped to ROS time) step by one period, and the bridge
     # decodes them at that rate (median over its 1 s reports: one starved second does not count)
     assert abs(period(serial.t['attitude']) - 1.0 / RATE) < 1e-4

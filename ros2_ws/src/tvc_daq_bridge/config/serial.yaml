@@ -3,7 +3,7 @@
 # Nominal scales (counts -> SI) come from tvc_model/platform.yaml through
 # tvc_model.sensor_scaling; this file only holds the port and the per-rig
 # corrections:  si = gain * (nominal(counts) - offset)  (docs/PROTOCOL.md sec. 6).
-daq_bridge:
+/**/daq_bridge:   # any namespace (a plain "daq_bridge:" key misses /tvc/daq_bridge of the hardware graph)
   ros__parameters:
     port: /tmp/tvc_daq              # the DAQ's USB CDC device, e.g. /dev/ttyACM0; the emulator's --link
     baud: 115200                    # 8N1
