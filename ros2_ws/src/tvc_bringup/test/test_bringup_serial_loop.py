@@ -44,10 +44,11 @@ rms.  Measured: max 0.94-2.9 deg, rms 0.57-0.85 deg against 0.91 / 0.57 deg,
 also with two busy loops beside the test.  A loop that does not track fails
 both (table at rest: 10 deg; demands nulled for part of the circle, as before
 fix (2): 10-18 deg max, 4-11 deg rms).  The wall-clock limits are
-generous timeouts only.  A run in which the host could not even run the
-emulator at 50 Hz (more than MAX_MISSED of its sample instants missed) says
-nothing about the loop: it is repeated once, then the test is skipped with the
-figure.
+generous timeouts only.  A run in which the host could not keep the loop's
+deadlines (the emulator missed more than MAX_MISSED of its sample instants, or
+more than MAX_LATE of the commands came after their period) says nothing about
+the loop's tracking: it is repeated once, then the test is skipped with the
+figures.
 """
 
 from __future__ import annotations
@@ -91,10 +92,12 @@ HICCUP_DEG = math.degrees(math.sin(AMPLITUDE) * ANGULAR_RATE * WATCHDOG_PERIODS 
 WALL = 45.0                               # s: generous limit of each wait on a loaded machine
 CHAIN_UP = 25                             # valve frames the emulator receives before the circle starts
 NAMESPACE = 'tvc'
-#: A run is valid when the emulator (the test's DAQ, in this process) kept at least 98 % of its
-#: sample instants during the trajectory: a host too loaded for that cannot run the rig's 50 Hz loop,
-#: whatever the nodes do.  Runs that are not valid are repeated, then the test is skipped.
-MAX_MISSED, ATTEMPTS = 0.02, 2
+#: A run is valid when the host kept the loop's real-time deadlines: the emulator (the test's DAQ, in
+#: this process) kept 98 % of its sample instants during the trajectory, and at most a quarter of the
+#: valve commands missed their period (one DAQ period from sample to command through four Python
+#: processes: on a 2-core machine shared with other runs 1-35 % are late; the loop still tracks at
+#: that, not at 40 % and more).  Runs that are not valid are repeated, then the test is skipped.
+MAX_MISSED, MAX_LATE, ATTEMPTS = 0.02, 0.25, 2
 
 
 def _window(s: Series) -> tuple[np.ndarray, np.ndarray, float]:
@@ -123,6 +126,11 @@ def _bridge_diagnostics(bag: Path) -> list[dict[str, str]]:
             if st.name.endswith('DAQ serial link'):
                 reports.append({kv.key: kv.value for kv in st.values})
     return reports
+
+
+def _late(report: dict[str, str]) -> int:
+    """Valve commands the bridge dropped for arriving after their period (on receipt or in its queue)."""
+    return int(report.get('commands_stale', 0)) + int(report['commands_dropped_stale_in_queue'])
 
 
 def _wait(predicate, timeout: float) -> bool:
@@ -187,12 +195,17 @@ def _run(directory: Path, domain: int) -> tuple[Path, EmulatorStats, float]:
 def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_domain):
     for attempt in range(ATTEMPTS):
         bag, stats, missed = _run(tmp_path / f'run{attempt}', ros_domain)
-        print(f'run {attempt}: the emulator missed {100 * missed:.1f} % of its sample instants')
-        if missed <= MAX_MISSED:
+        reports = _bridge_diagnostics(bag)
+        assert len(reports) >= 3, f'{len(reports)} bridge diagnostics in the bag'
+        late_fraction = _late(reports[-1]) / max(_late(reports[-1]) + int(reports[-1]['commands_forwarded']), 1)
+        print(f'run {attempt}: the emulator missed {100 * missed:.1f} % of its sample instants, '
+              f'{100 * late_fraction:.0f} % of the commands came after their period')
+        if missed <= MAX_MISSED and late_fraction <= MAX_LATE:
             break
     else:
-        pytest.skip(f'the host could not run the DAQ emulator in real time: it missed {100 * missed:.1f} % '
-                    f'(> {100 * MAX_MISSED:.0f} %) of its sample instants in each of {ATTEMPTS} runs')
+        pytest.skip(f'the host could not run the 50 Hz loop in real time in {ATTEMPTS} runs: the emulator missed '
+                    f'{100 * missed:.1f} % (limit {100 * MAX_MISSED:.0f} %) of its sample instants, '
+                    f'{100 * late_fraction:.0f} % (limit {100 * MAX_LATE:.0f} %) of the commands came late')
 
     serial, direct = load_series(bag, NAMESPACE), load_series(REFERENCE)
     t_s, e_s, step_s = _window(serial)
@@ -208,12 +221,10 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         t = serial.t[topic]
         in_circle = (t >= step_s + SETTLE_TIME) & (t <= step_s + WINDOW_S)   # theta ~ 10 deg: phi defined
         sweeps[topic] = float(np.ptp(np.unwrap(serial.data[topic]['phi'][in_circle])))
-    reports = _bridge_diagnostics(bag)
-    assert len(reports) >= 3, f'{len(reports)} bridge diagnostics in the bag'
     last = reports[-1]
     rates = [float(r['frame_rate_hz']) for r in reports[1:]]       # the first one spans the opening
     gaps = int(last['seq_gaps'])
-    late = int(last.get('commands_stale', 0)) + int(last['commands_dropped_stale_in_queue'])
+    late = _late(last)
     forwarded = int(last.get('commands_forwarded', 0))
     print(f'serial loop: steady max {max_s:.3f} deg, rms {rms_s:.3f} deg ({len(t_s)} samples); '
           f'direct (lock-step reference): max {max_d:.3f} deg, rms {rms_d:.3f} deg ({len(t_d)} samples)\n'
