@@ -40,8 +40,9 @@ loaded 2-core machine some commands arrive after their period and are dropped
 watchdog nulls them).  Factor 2 and the margins absorb the first; HICCUP_DEG
 (1.9 deg: the setpoint's travel over WATCHDOG_PERIODS periods) one burst of
 late commands at the worst moment of the window, which sets the max, not the
-rms.  Measured: max 0.94-2.9 deg, rms 0.57-0.85 deg against 0.91 / 0.57 deg,
-also with two busy loops beside the test.  A loop that does not track fails
+rms.  Measured at a load of 4-6 on the 2 cores: max 0.93-1.07 deg, rms
+0.57-0.60 deg against 0.91 / 0.57 deg (up to 2.9 / 0.85 deg with three busy
+loops beside the test).  A loop that does not track fails
 both (table at rest: 10 deg; demands nulled for part of the circle, as before
 fix (2): 10-18 deg max, 4-11 deg rms).  The wall-clock limits are
 generous timeouts only.  A run in which the host could not keep the loop's
@@ -95,8 +96,8 @@ NAMESPACE = 'tvc'
 #: A run is valid when the host kept the loop's real-time deadlines: the emulator (the test's DAQ, in
 #: this process) kept 98 % of its sample instants during the trajectory, and at most a quarter of the
 #: valve commands missed their period (one DAQ period from sample to command through four Python
-#: processes: on a 2-core machine shared with other runs 1-35 % are late; the loop still tracks at
-#: that, not at 40 % and more).  Runs that are not valid are repeated, then the test is skipped.
+#: processes: 1-10 % are late at the usual load of this 2-core machine, up to 35 % with busy loops
+#: beside the test; the loop still tracks at that, not at 40 % and more).  Runs that are not valid are repeated, then the test is skipped.
 MAX_MISSED, MAX_LATE, ATTEMPTS = 0.02, 0.25, 2
 
 
