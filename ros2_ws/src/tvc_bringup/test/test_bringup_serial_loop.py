@@ -25,8 +25,8 @@ timer does (the bridge maps the DAQ clock with a running minimum and a bounded
 drift: a DAQ clock that lost 0.3 s made every stamp 0.3 s old, the controller
 nulled its demands as stale feedback); the second test checks that.  (2) The
 controller ages the setpoint it uses against the attitude's stamp, not the node
-clock (the attitude's transport delay nulled a quarter of the circle's demands
-as stale setpoints; tvc_control test_control_demand_gate.py).
+clock (the attitude's transport delay, under load, nulled a quarter of the
+circle's demands as stale setpoints; tvc_control test_control_demand_gate.py).
 
 Tolerance: serial rms <= 2 x direct rms + 0.25 deg, serial max <= 2 x direct
 max + 0.5 deg + HICCUP_DEG.  The two loops share plant model, controller,
