@@ -153,8 +153,9 @@ def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_
     # The last valid command answered set k-1.  The observer saw the commands up to there, but for
     # the one a SIGKILLed planner had in flight (the plant may have got it, this reader not).
     assert last >= first_missed - 2 * PERIOD_NS, (last, first_missed)
+    # the plant may report the first missed set before the observer has the sets after it
+    assert spin_until(executor, lambda: obs.latest() >= first_missed + 2 * PERIOD_NS, timeout=WALL)
     now = obs.latest()
-    assert now >= first_missed + 2 * PERIOD_NS
     not_null = obs.null_from(first_missed + 2 * PERIOD_NS, now)
     assert not not_null, (f'{name} killed: spools not at null within two periods after the last valid '
                           f'command (first set without one: {first_missed * 1e-9:.3f} s): {not_null[:5]}')
