@@ -247,8 +247,7 @@ def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_fac
 
 
 def test_realtime_watchdog_nulls_the_valves(graph_factory, node_factory, executor):
-    watchdog = 1     # the spool needs up to 25 ms + the 6.5 ms dwell from full stroke to null:
-    #                  nulling at the first missed period is what puts it at null within two
+    watchdog = 2     # one late command is tolerated (real-time latency can exceed a period)
     # the controller's stale-feedback limit is relaxed: on a loaded machine the plant's timer lags and
     # its nominal stamps fall behind the wall clock; the plant's watchdog is under test here
     graph = graph_factory([*CIRCLE, 'mode:=realtime', f'plant.watchdog_periods:={watchdog}',
@@ -261,11 +260,12 @@ def test_realtime_watchdog_nulls_the_valves(graph_factory, node_factory, executo
     assert spin_until(executor, lambda: obs.latest() >= obs.last_command() + 10 * PERIOD_NS
                       and time.monotonic() - t0 > 0.5, timeout=WALL)
     last = obs.last_command()
-    # The last command governs [t_c, t_c + T]; the watchdog gives up at the first period without
-    # one and sends the valves to null from there: they rest at null two periods after the last
-    # valid command, as in lock-step.  (The planner is alive: the observer has its last command.)
+    # The last command governs [t_c, t_c + T]; the watchdog gives up at the second period without
+    # one and sends the valves to null from there; from full stroke the spool needs up to 25 ms
+    # plus the 6.5 ms reversal dwell (1.6 periods) to reach null: at null three periods after the
+    # first period without a command (lock-step, which nulls at the first missed set: two).  (The planner is alive: the observer has its last command.)
     first_missed = last + PERIOD_NS
-    null_by = first_missed + 2 * PERIOD_NS
+    null_by = first_missed + (watchdog + 1) * PERIOD_NS
     not_null = obs.null_from(null_by, obs.latest())
     assert not not_null, f'spools off null after the watchdog: {not_null[:5]}'
     graph.restart('controller')

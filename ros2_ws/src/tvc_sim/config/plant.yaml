@@ -10,7 +10,7 @@
     period: 0.0                # s; 0 = platform.daq rate
     command_timeout: 1.0       # wall s, lockstep: then the valves go to null
     start_timeout: 10.0        # wall s, lockstep: wait for a valves/command publisher
-    watchdog_periods: 1        # realtime: periods without a command before null (1: at null within two periods of a dead node)
+    watchdog_periods: 2        # realtime: periods without a command before null (tolerates one late command)
     duration: 0.0              # sim s; 0 = forever
     initial_theta: 0.0         # rad, tilt at the start
     initial_phi: 0.0           # rad, azimuth of the tilt

@@ -194,7 +194,7 @@ class PlantNode(Node):
             ('start_subscribers', [''], desc('lockstep: topics that must each have a subscriber '
                                              'before set 0 (e.g. sim/ground_truth for a recorder); '
                                              'empty = any sensor topic')),
-            ('watchdog_periods', 1, desc('realtime: periods without a valid command before the '
+            ('watchdog_periods', 2, desc('realtime: periods without a valid command before the '
                                          'valves go to null', ir=(1, 1000))),
             ('duration', 0.0, desc('sim s to run, then exit; 0 = forever', fr=(0.0, 1e6))),
             ('initial_theta', 0.0, desc('initial tilt of the table axis, rad (fig. 6.1)',
