@@ -1,6 +1,6 @@
 # Attitude estimator (`ros2 run tvc_estimation complementary`), sec. 5.4.
 # Also the node's defaults: the node reads this file for every parameter not given.
-estimator:
+/**/estimator:
   ros__parameters:
     filter: complementary        # complementary (thesis, eq. 5.2-5.10) | mahony | inclination
     joint: homokinetic           # gimbaled | homokinetic

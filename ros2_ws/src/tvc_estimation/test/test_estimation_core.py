@@ -388,7 +388,7 @@ def test_core_defaults_match_the_node_config():
 
     import yaml
     cfg = yaml.safe_load((Path(__file__).parents[1] / 'config' / 'estimator.yaml').read_text())
-    p = cfg['estimator']['ros__parameters']
+    p = cfg['/**/estimator']['ros__parameters']
     d = EstimatorConfig()
     for name in ('filter', 'joint', 'imu', 'weight', 'mahony_kp', 'mahony_ki', 'accel_gate',
                  'innovation_scale', 'recovery_time', 'inclination_kp', 'inclination_ki',
