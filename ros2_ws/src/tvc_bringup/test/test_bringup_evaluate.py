@@ -171,20 +171,22 @@ def test_two_configurations_end_to_end(tmp_path, ros_domain, monkeypatch, capsys
     """Two real lock-step runs through the graph (short), ranked and written as CSV."""
     monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain))
     f = tmp_path / 'configs.yaml'
-    f.write_text(yaml.safe_dump(_doc({'name': 'P low gain', 'controller': 'p', 'parameters': {'p.kp': 3.0e4}},
+    # (over the first lap the error rises and falls with the azimuth, which a short window can take
+    # for divergence: the window here is the second half of the circle and the hold after it)
+    f.write_text(yaml.safe_dump(_doc({'name': 'P thesis', 'controller': 'p', 'parameters': {'p.kp': 1.0e5}},
                                      {'name': 'model-based', 'controller': 'model_based'})))
     out = tmp_path / 'out'
-    code = ev.main([str(f), 'duration:=3.0', 'namespace:=evaluate_test', '--settle', '0.4', '-o', str(out),
+    code = ev.main([str(f), 'duration:=5.0', 'namespace:=evaluate_test', '--settle', '1.0', '-o', str(out),
                     '--csv', str(tmp_path / 't.csv')])
     printed = capsys.readouterr().out
     assert code == 0, printed
     rows = list(csv.DictReader((tmp_path / 't.csv').open()))
-    assert sorted(r['name'] for r in rows) == ['P low gain', 'model-based']
+    assert sorted(r['name'] for r in rows) == ['P thesis', 'model-based']
     assert all(r['unstable'] == 'False' and r['missed_commands'] == '0' for r in rows), \
         [(r['name'], r['reason']) for r in rows]
     errs = [float(r['max_attitude_error_deg']) for r in rows]
     assert all(np.isfinite(errs)) and errs == sorted(errs)
     # the parameter overrides reached the controller: the two runs differ
     assert errs[0] != errs[1]
-    assert (out / 'p_low_gain').is_dir() and (out / 'model_based').is_dir()
-    assert 'P low gain' in printed and 'figures over sim time [2.4, 3] s' in printed
+    assert (out / 'p_thesis').is_dir() and (out / 'model_based').is_dir()
+    assert 'P thesis' in printed and 'figures over sim time [3, 5] s' in printed
