@@ -7,7 +7,6 @@ reported: figures and a summary table of tracking and estimation errors.
 import shutil
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -23,33 +22,6 @@ NEEDED = [('tvc_sim', 'plant'), ('tvc_estimation', 'complementary'), ('tvc_contr
 def missing_pieces() -> list[str]:
     from tvc_bringup.ament import executables
     return [f'{pkg} {exe}' for pkg, exe in NEEDED if exe not in executables(pkg)]
-
-
-def progress(stop: threading.Event, domain: int) -> None:
-    """A progress bar driven by the plant's /clock."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rosgraph_msgs.msg import Clock
-    from tqdm import tqdm
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node('demo_progress', context=ctx)
-    bar = tqdm(total=DURATION, unit='sim s', mininterval=0.5,
-               bar_format='{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}]')
-
-    def on_clock(msg):
-        bar.update(min(DURATION, msg.clock.sec + msg.clock.nanosec * 1e-9) - bar.n)
-
-    node.create_subscription(Clock, '/clock', on_clock, 10)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    while not stop.is_set():
-        executor.spin_once(timeout_sec=0.1)
-    bar.close()
-    executor.shutdown()
-    node.destroy_node()
-    ctx.try_shutdown()
 
 
 def main() -> int:
@@ -68,16 +40,25 @@ def main() -> int:
     t0 = time.monotonic()
     print(f'demo: circle (theta = 10 deg, phi at pi rad/s) on the homokinetic platform, load 1, '
           f'P controller, complementary filter, lock-step; {DURATION:.0f} s of sim time', flush=True)
-    stop = threading.Event()
-    bar = threading.Thread(target=progress, args=(stop, domain), daemon=True)
-    bar.start()
-    graph = subprocess.run(
+    from tqdm import tqdm
+
+    from tvc_bringup.clock_watch_node import ClockWatch
+    watch = ClockWatch(domain)          # progress from the plant's /clock
+    bar = tqdm(total=DURATION, unit='sim s', mininterval=0.5,
+               bar_format='{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}]')
+    graph = subprocess.Popen(
         [sys.executable, '-m', 'tvc_bringup.launcher', 'sim', 'joint:=homokinetic', 'load:=load1',
          'trajectory:=circle', 'controller:=p', 'attitude_source:=estimator', 'mode:=lockstep',
          f'duration:={DURATION}', 'record:=true', f'bag:={BAG}'],
         env=env, stdout=log, stderr=subprocess.STDOUT)
-    stop.set()
-    bar.join(timeout=2.0)
+    try:
+        while graph.poll() is None:
+            bar.update(min(DURATION, watch.sim_time) - bar.n)
+            time.sleep(0.2)
+        bar.update(min(DURATION, watch.sim_time) - bar.n)
+    finally:
+        bar.close()
+        watch.close()
     print(f'demo: graph finished in {time.monotonic() - t0:.1f} s wall (log: {OUT / "graph.log"})')
     if graph.returncode != 0:
         print(f'demo: the graph failed (exit {graph.returncode}); see {OUT / "graph.log"}', file=sys.stderr)
