@@ -66,6 +66,13 @@ SETPOINT_JUMP = math.radians(2.0)   # rad between consecutive setpoints: a step,
 SETTLE_TIME = 0.5                     # s after a step excluded from the steady tracking error
 
 
+def setpoint_steps(s: Series, threshold: float) -> np.ndarray:
+    """Stamps (s) of the setpoints whose table axis jumps more than ``threshold`` (rad) from the previous one."""
+    sp, ts = s.data['attitude/setpoint'], s.t['attitude/setpoint']
+    z = axes(sp['theta'], sp['phi'])
+    return ts[1:][axis_angle(z[1:], z[:-1]) > threshold]
+
+
 def steady_mask(s: Series, t: np.ndarray) -> np.ndarray:
     """Samples at ``t`` not within SETTLE_TIME after a setpoint step (a jump > SETPOINT_JUMP).
 
@@ -73,12 +80,8 @@ def steady_mask(s: Series, t: np.ndarray) -> np.ndarray:
     vertical to theta = 10 deg); the error right after it measures the step
     response, not how the trajectory is tracked.
     """
-    sp = s.data['attitude/setpoint']
-    ts = s.t['attitude/setpoint']
-    z = axes(sp['theta'], sp['phi'])
-    jumps = ts[1:][axis_angle(z[1:], z[:-1]) > SETPOINT_JUMP]
     keep = np.ones(len(t), bool)
-    for tj in jumps:
+    for tj in setpoint_steps(s, SETPOINT_JUMP):
         keep &= ~((t >= tj) & (t < tj + SETTLE_TIME))
     return keep
 

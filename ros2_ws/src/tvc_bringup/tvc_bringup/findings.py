@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tvc_bags.metrics import axes, axis_angle, hold, steady_mask, tracking_error
+from tvc_bags.metrics import hold, setpoint_steps, steady_mask, tracking_error
 from tvc_bags.series import Series, load_series
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
@@ -35,11 +35,9 @@ class Finding:
     holds: bool
 
 
-def _setpoint_steps(s: Series, threshold_deg: float = 5.0) -> np.ndarray:
-    """Stamps of the setpoint changes larger than ``threshold_deg`` (table-axis angle)."""
-    sp, t = s.data['attitude/setpoint'], s.t['attitude/setpoint']
-    z = axes(sp['theta'], sp['phi'])
-    return t[1:][axis_angle(z[1:], z[:-1]) > math.radians(threshold_deg)]
+def _setpoint_steps(s: Series) -> np.ndarray:
+    """Stamps of the setpoint changes larger than 5 deg (table-axis angle): the two-point switches."""
+    return setpoint_steps(s, math.radians(5.0))
 
 
 def full_opening_after_setpoint_change(s: Series) -> Finding:
