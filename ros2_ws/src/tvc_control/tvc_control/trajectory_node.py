@@ -124,9 +124,7 @@ class TrajectoryNode(Node):
         return SetParametersResult(successful=True)
 
     def _tick(self, clock: Time) -> None:
-        """Publish the setpoint for ``clock`` + lookahead."""
-        if clock.nanoseconds == 0:          # sim time and no /clock yet
-            return
+        """Publish the setpoint for ``clock`` + lookahead (a /clock of 0 is the lock-step's step 0)."""
         now = clock + self._lead
         if self._t0 is None or now < self._t0:   # first reading, or time jumped back (sim reset)
             self._t0 = now
