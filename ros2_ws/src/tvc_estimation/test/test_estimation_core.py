@@ -309,9 +309,12 @@ def test_pipeline_bad_samples_gap_and_saturation():
     assert est.update(t + 0.02, np.array([np.nan, 0, 0]), up) is None
     assert est.update(t + 0.02, np.zeros(3), np.array([0, np.inf, G])) is None
     assert est.counters.non_finite == 2
-    assert est.update(t, np.zeros(3), up) is None                # duplicate
+    last = est.update(t, np.zeros(3), up)                         # a repeat of the last sample:
+    assert last is not None and last.stamp == t                  # its estimate again, not re-processed
+    assert est.update(t, np.array([0.01, 0, 0]), up) is None     # duplicate stamp, other readings
     assert est.update(t - 0.1, np.zeros(3), up) is None          # out of order
-    assert est.counters.duplicate == 1 and est.counters.out_of_order == 1
+    assert (est.counters.repeated, est.counters.duplicate, est.counters.out_of_order) == (1, 1, 1)
+    assert est.counters.accepted == 110
     e = est.update(t + 0.02, np.zeros(3), up)
     assert e is not None and not e.status & Attitude.STATUS_GYRO_ONLY
     e = est.update(t + 0.02 + 0.2, np.array([0.1, 0, 0]), up)   # 10 periods: a gap

@@ -36,14 +36,14 @@ def test_complementary_executable_runs_and_stops_cleanly(node_factory, executor,
         for k in range(3):
             msg.header.stamp.sec, msg.header.stamp.nanosec = 5, k * 20_000_000
             # best effort: until the process has matched our writer a sample may be lost;
-            # a repeated stamp that did arrive is rejected as a duplicate, so resending is safe
+            # a repeat of a sample that did arrive is answered with the same attitude again
+            # (not processed twice), so resending is safe
             for _ in range(50):
                 pub.publish(msg)
-                if spin_until(executor, lambda: len(got) > k, timeout=0.2):
+                if spin_until(executor, lambda: got and got[-1].header.stamp == msg.header.stamp, timeout=0.2):
                     break
-            assert len(got) == k + 1
-        assert [(a.header.stamp.sec, a.header.stamp.nanosec) for a in got] == [
-            (5, 0), (5, 20_000_000), (5, 40_000_000)]
+        stamps = [(a.header.stamp.sec, a.header.stamp.nanosec) for a in got]
+        assert sorted(set(stamps)) == [(5, 0), (5, 20_000_000), (5, 40_000_000)] and stamps == sorted(stamps)
         assert all(a.status & Attitude.STATUS_INITIALISING for a in got)
         assert np.isclose(got[-1].orientation.w, 1.0)
     finally:

@@ -132,9 +132,11 @@ def test_bad_input_is_counted_and_rejected(node_factory, executor):
     rig.send(t + PERIOD, np.array([math.nan, 0, 0]), up, expect_output=False)
     rig.send(t + PERIOD, np.zeros(3), np.array([math.inf, 0, G]), expect_output=False)
     rig.send(t - 5 * PERIOD, np.zeros(3), up, expect_output=False)      # out of order
-    rig.send(t, np.zeros(3), up, expect_output=False)                    # duplicate
+    rig.send(t, np.array([0.01, 0.0, 0.0]), up, expect_output=False)     # duplicate stamp, other readings
     c = node.estimator.counters
     assert (c.non_finite, c.out_of_order, c.duplicate) == (2, 1, 1)
+    again = rig.send(t, np.zeros(3), up)                                   # a repeat: answered again
+    assert (c.repeated, c.accepted) == (1, 110) and again.header.stamp == stamp(t)
     ok = rig.send(t + PERIOD, np.zeros(3), up)
     assert not ok.status & Attitude.STATUS_GYRO_ONLY
     gap = rig.send(t + 11 * PERIOD, np.array([0.05, 0.0, 0.0]), up)        # 10 periods missing
@@ -218,6 +220,11 @@ def test_encoder_node(node_factory, executor):
     # the reversed name order is read by name
     a2 = send(2.08, -3 * res, 7 * res, names=('gimbal_beta_joint', 'gimbal_alpha_joint'))
     assert a2.alpha == pytest.approx(7 * res) and a2.beta == pytest.approx(-3 * res)
+    # the lock-step plant's re-offer of a set: the same attitude again; other angles: a duplicate
+    again = send(2.08, 7 * res, -3 * res)
+    assert again == a2 and c.repeated == 1
+    send(2.08, 0.0, 0.0, expect=False)
+    assert (c.duplicate, c.accepted) == (1, 3)
 
 
 def _joint_state(t, names, first, second):

@@ -26,6 +26,7 @@ class EncoderCounters:
     non_finite: int = 0
     out_of_order: int = 0
     duplicate: int = 0
+    repeated: int = 0
     malformed: int = 0
 
 
@@ -35,17 +36,25 @@ class EncoderAttitude:
     def __init__(self):
         self.joint = GimbalJoint()
         self.counters = EncoderCounters()
-        self._last: tuple[float, np.ndarray] | None = None
+        self._last: tuple[float, np.ndarray, Estimate] | None = None
 
     def update(self, stamp: float, alpha: float, beta: float) -> Estimate | None:
-        """Process one sample (rad, stamp in s); None when rejected (non-finite, out of order)."""
+        """Process one sample (rad, stamp in s); None when rejected (non-finite, out of order, duplicate).
+
+        A repeat of the previous sample (same stamp and angles: the lock-step plant's re-offer of
+        set 0) returns the previous estimate, counted apart, so a node downstream that missed it
+        gets it.
+        """
         if not (math.isfinite(stamp) and math.isfinite(alpha) and math.isfinite(beta)):
             self.counters.non_finite += 1
             return None
         q = np.array([alpha, beta], dtype=float)
         omega = np.zeros(3)
         if self._last is not None:
-            t0, q0 = self._last
+            t0, q0, last = self._last
+            if stamp == t0 and np.array_equal(q, q0):
+                self.counters.repeated += 1
+                return last
             if stamp <= t0:
                 if stamp == t0:
                     self.counters.duplicate += 1
@@ -53,7 +62,8 @@ class EncoderAttitude:
                     self.counters.out_of_order += 1
                 return None
             omega = self.joint.angular_velocity_jacobian(q) @ ((q - q0) / (stamp - t0))   # eq. 3.5
-        self._last = (stamp, q)
         self.counters.accepted += 1
-        return make_estimate(stamp, self.joint.rotation(q), q, omega, np.full(3, np.nan),
-                             Attitude.STATUS_CALIBRATED)
+        est = make_estimate(stamp, self.joint.rotation(q), q, omega, np.full(3, np.nan),
+                            Attitude.STATUS_CALIBRATED)
+        self._last = (stamp, q, est)
+        return est

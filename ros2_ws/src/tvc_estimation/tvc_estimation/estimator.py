@@ -5,7 +5,10 @@ accelerometer, body frame S) in arrival order and returns an :class:`Estimate`
 for every accepted sample:
 
 1. non-finite samples are skipped and counted; stamps not later than the
-   previous accepted one (out of order or duplicate) are rejected and counted;
+   previous accepted one (out of order or duplicate) are rejected and counted,
+   except a repeat (the previous sample again, same stamp and readings: the
+   lock-step plant's re-offer of set 0), answered with the previous estimate so
+   that a node downstream that missed it gets it, and counted apart;
 2. an accelerometer axis at the sensor's range (within 2 LSB of
    ``platform.sensors.imu.accel_range``) marks the sample saturated: its
    accelerometer is not used (STATUS_ACCEL_SATURATED | STATUS_ACCEL_REJECTED);
@@ -161,6 +164,7 @@ class Counters:
     non_finite: int = 0
     out_of_order: int = 0
     duplicate: int = 0
+    repeated: int = 0
     gaps: int = 0
     accel_saturated: int = 0
     accel_rejected: int = 0
@@ -201,6 +205,7 @@ class AttitudeEstimator:
         self.refused = False
         self.last_refusal = ''
         self._last_stamp: float | None = None
+        self._last: tuple[np.ndarray, np.ndarray, Estimate] | None = None   # gyro, accel, estimate
         self._periods: collections.deque[float] = collections.deque(maxlen=_PERIOD_HISTORY)
         self._started = False
 
@@ -242,6 +247,8 @@ class AttitudeEstimator:
     def update(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> Estimate | None:
         """Process one sample; None when it is rejected (non-finite, out of order, duplicate).
 
+        A repeat of the previous sample returns the previous estimate (not processed twice).
+
         Parameters
         ----------
         stamp : float
@@ -257,6 +264,10 @@ class AttitudeEstimator:
             self.counters.non_finite += 1
             return None
         if self._last_stamp is not None and stamp <= self._last_stamp:
+            if stamp == self._last_stamp and self._last is not None and \
+                    np.array_equal(gyro, self._last[0]) and np.array_equal(accel, self._last[1]):
+                self.counters.repeated += 1
+                return self._last[2]
             if stamp == self._last_stamp:
                 self.counters.duplicate += 1
             else:
@@ -265,6 +276,12 @@ class AttitudeEstimator:
         dt = None if self._last_stamp is None else stamp - self._last_stamp
         self._last_stamp = stamp
         self.counters.accepted += 1
+        est = self._process(stamp, dt, gyro, accel)
+        self._last = (gyro, accel, est)
+        return est
+
+    def _process(self, stamp: float, dt: float | None, gyro: np.ndarray, accel: np.ndarray) -> Estimate:
+        """Steps 2 to 5 of the module docstring for one accepted sample."""
         status = 0
 
         saturated = bool(np.any(np.abs(accel) >= self.accel_limit))

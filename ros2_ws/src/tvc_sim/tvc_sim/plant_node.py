@@ -53,6 +53,7 @@ from tvc_sim.sensors import IMU_NAMES, SensorModel
 from tvc_sim.spool_schedule import SpoolSchedule
 
 MODES = ('lockstep', 'realtime')
+REOFFER_PERIOD = 0.5    # wall s between offers of set 0 at the lock-step start
 JOINT_NAMES = ['gimbal_alpha_joint', 'gimbal_beta_joint']
 IMU_FRAMES = {'lower': 'imu_lower_link', 'upper': 'imu_upper_link'}
 BASE_FRAME = 'base_link'
@@ -194,6 +195,9 @@ class PlantNode(Node):
             ('start_subscribers', [''], desc('lockstep: topics that must each have a subscriber '
                                              'before set 0 (e.g. sim/ground_truth for a recorder); '
                                              'empty = any sensor topic')),
+            ('start_publishers', ['valves/command'], desc('lockstep: topics that must each have a '
+                                                          'publisher before set 0 (e.g. attitude/setpoint '
+                                                          'for the trajectory)')),
             ('watchdog_periods', 2, desc('realtime: periods without a valid command before the '
                                          'valves go to null', ir=(1, 1000))),
             ('duration', 0.0, desc('sim s to run, then exit; 0 = forever', fr=(0.0, 1e6))),
@@ -245,15 +249,17 @@ class PlantNode(Node):
     def _try_start(self) -> None:
         """Lockstep: begin once the loop is connected (or start_timeout passed).
 
-        Connected: ``valves/command`` has a publisher and a sensor topic (or the ground truth) a
-        subscriber, so that set 0 is not published into the void.
+        Connected: each of ``start_publishers`` (default ``valves/command``) has a publisher and
+        each of ``start_subscribers`` (default: any sensor topic) a subscriber, so that set 0 is
+        not published into the void.
         """
         sensor_topics = [*(f'imu/{n}/data_raw' for n in IMU_NAMES), 'gimbal/joint_states',
                          'actuators/state', 'sim/ground_truth']
         required = [t for t in self.get_parameter('start_subscribers').value if t]
         listening = (all(self.count_subscribers(t) > 0 for t in required) if required
                      else any(self.count_subscribers(t) > 0 for t in sensor_topics))
-        connected = self.count_publishers('valves/command') > 0 and listening
+        talking = all(self.count_publishers(t) > 0 for t in self.get_parameter('start_publishers').value if t)
+        connected = talking and listening
         if not connected:
             if time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
                 return
@@ -264,6 +270,28 @@ class PlantNode(Node):
         self._started = True
         self._publish_set(self.t_ns(0))
         self._await_command()
+        self._reoffer_timer = self.create_timer(REOFFER_PERIOD, self._reoffer)
+
+    def _starting(self) -> bool:
+        """Lockstep: set 0 not answered yet and ``start_timeout`` not over."""
+        return self.step == 0 and self.stats['steps'] == 0 and \
+            time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value
+
+    def _reoffer(self) -> None:
+        """Offer set 0 again (same stamp, same readings) while it is unanswered.
+
+        The plant sees the loop's subscriptions, but two other nodes may not have matched each
+        other yet, and the first message between them is then lost.  Every node of the loop
+        answers a repeat with its previous output (not processed twice), so the re-offer goes
+        down the loop to the hop that lost it and the run is the same as without the loss.
+        """
+        if not self._starting():
+            self._reoffer_timer.cancel()
+            self.destroy_timer(self._reoffer_timer)
+            return
+        self.stats['start_retries'] += 1
+        self.get_logger().info('set 0 not answered yet: publishing it again', throttle_duration_sec=1.0)
+        self._publish_set(self.t_ns(0))
 
     def _await_command(self) -> None:
         if self._last_step is not None and self.step >= self._last_step:
@@ -290,14 +318,8 @@ class PlantNode(Node):
             return
         self._awaiting = False
         self._disarm_timeout()
-        if self.step == 0 and self.stats['steps'] == 0 and \
-                time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
-            # the loop's subscriptions may still be matching: offer set 0 again (same stamp)
-            self.stats['start_retries'] += 1
-            self.get_logger().info('set 0 not answered yet: publishing it again',
-                                   throttle_duration_sec=1.0)
-            self._publish_set(self.t_ns(0))
-            self._await_command()
+        if self._starting():
+            self._await_command()        # the re-offer timer keeps offering set 0
             return
         self.stats['missed'] += 1
         self.get_logger().warn(f'no valid valves/command for step {self.step} within '
