@@ -55,9 +55,8 @@ WALL = 90.0                                  # s: generous wall limit of each wa
 #: it is still running when a node comes back
 CIRCLE = ('joint:=gimbaled', 'attitude_source:=encoders', 'load:=load1', 'trajectory:=circle',
           'controller:=p', 'trajectory.cycles:=0', f'namespace:={NS}', 'duration:=0',
-          # the lock-step plant holds set 0 (up to 60 wall s) until the whole chain subscribes
-          'plant.start_timeout:=60.0',
-          'plant.start_subscribers:=[sim/ground_truth, gimbal/joint_states, attitude, valves/demand]')
+          # the lock-step plant holds set 0 (here up to 60 wall s) until the whole loop is connected
+          'plant.start_timeout:=60.0')
 MISSED = re.compile(r'no valid valves/command for step (\d+) ')
 DEPTH = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 

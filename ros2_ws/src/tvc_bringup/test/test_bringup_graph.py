@@ -62,10 +62,17 @@ def test_launch_arguments_are_typed_and_validated():
     nodes = by_name(simulation_graph(opts, fake_share))
     assert nodes['controller'].parameters['kp'] == 2e5
     assert nodes['recorder'].arguments == ['-a', '-o', '/tmp/x']
-    # the lock-step plant holds set 0 until the recorder listens
-    assert nodes['plant'].parameters['start_subscribers'] == ['sim/ground_truth']
+    # the lock-step plant holds set 0 until the whole loop and the recorder are connected,
+    # and the controller waits for each attitude's setpoint
+    assert nodes['plant'].parameters['start_subscribers'] == ['imu/lower/data_raw', 'attitude', 'valves/demand',
+                                                              'sim/ground_truth']
+    assert nodes['plant'].parameters['start_publishers'] == ['valves/command', 'attitude/setpoint']
+    assert nodes['controller'].parameters['await_setpoint'] is True
     assert '-p' in (args := nodes['plant'].ros_arguments('tvc'))
-    assert 'start_subscribers:=[sim/ground_truth]' in args
+    assert 'start_subscribers:=[imu/lower/data_raw, attitude, valves/demand, sim/ground_truth]' in args
+    rt = by_name(simulation_graph(parse_launch_arguments(['mode:=realtime', 'joint:=gimbaled', 'attitude_source:=encoders']),
+                                  fake_share))
+    assert 'start_subscribers' not in rt['plant'].parameters and 'await_setpoint' not in rt['controller'].parameters
 
 
 @pytest.mark.parametrize('args,match', [

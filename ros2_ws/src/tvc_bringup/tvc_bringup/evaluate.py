@@ -39,11 +39,13 @@ controller):
 * invalid: the plant missed commands after set 0 (its lock-step timeout: a
   loop that did not answer in time), so the run is not the controller's alone.
   A miss of set 0 is harmless (the valves rest at null at the vertical until
-  the first command) and not counted: it happens when set 0 is lost while the
-  nodes' subscriptions match (the attitude sources reject the plant's re-offer
-  of set 0 as a duplicate stamp).  To make that rarer, the plant holds set 0
-  until the recorder, the attitude source, the controller and the planner
-  subscribe (``plant.start_subscribers``), for up to ``plant.start_timeout``.
+  the first command) and not counted.  The lock-step graph holds set 0 until
+  the whole loop and the recorder are connected (``plant.start_subscribers``,
+  ``plant.start_publishers``), then re-offers it until it is answered; every
+  node of the loop answers a repeat with its previous output, so a set 0 lost
+  between two nodes still matching costs half a second, not the run's
+  determinism.  Set 0 is missed only when the loop is not there within
+  ``plant.start_timeout``.
 
 No rclpy here: the progress bar's clock comes from
 :class:`tvc_bringup.clock_watch_node.ClockWatch`.
@@ -84,8 +86,6 @@ RESERVED = ('controller', 'mode', 'record', 'bag')
 #: loop starved on an overloaded machine is then not mistaken for a missing command)
 DEFAULT_ARGUMENTS = ('trajectory:=circle', 'joint:=gimbaled', 'load:=load1', 'trajectory.cycles:=0',
                      'plant.start_timeout:=60.0', 'plant.command_timeout:=10.0')
-#: the topic each attitude source reads (the plant holds set 0 until it has a subscriber)
-SOURCE_INPUT = {'encoders': 'gimbal/joint_states', 'estimator': 'imu/lower/data_raw'}
 SETTLE = 2.0          # s of motion excluded from the figures (one lap of the circle, sec. 6.1.3)
 WINDOW = 2.0          # s evaluated after that when no duration is given (the second lap)
 DIVERGENCE_GROWTH = 2.0
@@ -225,14 +225,9 @@ def scenario(pairs: list[str], settle: float = SETTLE) -> Scenario:
     args = [a for a in DEFAULT_ARGUMENTS if a.split(':=', 1)[0] not in given] + list(pairs)
     try:
         opts = parse_launch_arguments(args)
-        source = opts.attitude_source
         if 'attitude_source' not in given:
             # the encoders on the gimbal (sec. 6.1), the IMU filter where there are none (sec. 6.2)
-            source = 'encoders' if opts.joint == 'gimbaled' else 'estimator'
-            args.append(f'attitude_source:={source}')
-        if 'plant.start_subscribers' not in given:
-            args.append(f'plant.start_subscribers:=[sim/ground_truth, {SOURCE_INPUT[source]}, attitude, '
-                        'valves/demand]')
+            args.append(f"attitude_source:={'encoders' if opts.joint == 'gimbaled' else 'estimator'}")
         rest = float(opts.extra.get('trajectory', {}).get('rest_duration', REST))
         start = rest + settle
         if 'duration' not in given:

@@ -22,6 +22,7 @@ TRAJECTORIES = ('circle', 'two_point', 'tricuspoid', 'step', 'hold')
 CONTROLLERS = ('p', 'pi', 'model_based')
 ATTITUDE_SOURCES = ('estimator', 'encoders')
 MODES = ('lockstep', 'realtime')
+SOURCE_INPUT = {'encoders': 'gimbal/joint_states', 'estimator': 'imu/lower/data_raw'}   # attitude source's input
 FLUIDS = ('incompressible', 'compressible')
 
 
@@ -129,7 +130,9 @@ def control_nodes(opts: GraphOptions, share: callable) -> list[NodeSpec]:
                   **({'start_time': 0.0} if opts.mode == 'lockstep' else {})},
                  _config(opts, 'tvc_control', 'trajectory', share)),
         NodeSpec('tvc_control', 'controller', 'controller',
-                 {**sim_time, 'controller': opts.controller, 'joint': opts.joint, 'load': opts.load},
+                 # in lock-step, each attitude waits for its setpoint: a run independent of scheduling
+                 {**sim_time, 'controller': opts.controller, 'joint': opts.joint, 'load': opts.load,
+                  **({'await_setpoint': True} if opts.mode == 'lockstep' else {})},
                  _config(opts, 'tvc_control', 'controller', share)),
         NodeSpec('tvc_control', 'planner', 'planner', dict(sim_time),
                  _config(opts, 'tvc_control', 'planner', share)),
@@ -159,9 +162,13 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
                      {'joint': opts.joint, 'load': opts.load, 'fluid': opts.fluid, 'seed': opts.seed,
                       'mode': opts.mode, 'duration': float(opts.duration)},
                      _config(opts, 'tvc_sim', 'plant', share), required=opts.duration > 0)
-    if opts.record and opts.mode == 'lockstep':
-        # set 0 waits for the recorder, which subscribes the ground truth with the plant's topics
-        plant.parameters['start_subscribers'] = ['sim/ground_truth']
+    if opts.mode == 'lockstep':
+        # set 0 waits for the whole loop, so that a run does not depend on process start-up order:
+        # the attitude source, controller and planner listening, the trajectory and planner talking,
+        # and the recorder (which subscribes the ground truth with the plant's topics)
+        plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude',
+                                                 'valves/demand'] + (['sim/ground_truth'] if opts.record else [])
+        plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
     # The recorder starts first so that it has discovered the topics before step 0.
     nodes = recorder_node(opts) + control_nodes(opts, share) + [plant]
     return _apply_overrides(nodes, opts)

@@ -27,3 +27,7 @@
     load: load1                 # none | load1 | load2 (gravity compensation of model_based)
     stale_periods: 5            # periods without attitude -> null demand
     setpoint_stale_periods: 2   # periods the setpoint used may lag the attitude -> null demand
+    # Lock-step only (the bring-up graph sets it there): an attitude that arrives before its setpoint
+    # waits for it, at most setpoint_wait wall seconds (below the plant's command_timeout, 1 s).
+    await_setpoint: false
+    setpoint_wait: 0.2          # wall s

@@ -244,6 +244,45 @@ def test_the_setpoint_used_is_the_latest_at_or_before_the_attitude(node_factory,
     np.testing.assert_allclose(d.length_desired, ld, atol=1e-12)
 
 
+def test_lock_step_attitude_waits_for_its_setpoint(node_factory, executor):
+    # await_setpoint (the lock-step graph): an attitude that outruns its setpoint is held, not
+    # paired with the previous setpoint, and released as soon as the setpoint comes.
+    rig = Rig(node_factory, executor, controller='p', await_setpoint=True, setpoint_wait=5.0)
+    rig.tick(2.0)
+    rig.send_setpoint(2.0, 1.0 * DEG, 0.0)
+    n = len(rig.demands)
+    msg = Attitude(theta=0.0, phi=0.0, alpha=0.0, beta=0.0)
+    _time(msg.header.stamp, 2.02)
+    rig.attitude.publish(msg)
+    assert spin_until(executor, lambda: rig.node._gate.held is not None, timeout=3.0)
+    assert len(rig.demands) == n                         # held: nothing published yet
+    rig.setpoint.publish(_stamped_setpoint(2.02, 3.0 * DEG))
+    assert spin_until(executor, lambda: len(rig.demands) > n, timeout=3.0)
+    d = rig.demands[-1]
+    assert _seconds(d.header.stamp) == pytest.approx(2.02) and d.status == ValveDemand.STATUS_OK
+    np.testing.assert_allclose(d.length_desired, _expected_lengths(3.0 * DEG, 0.0, 0.0, 0.0)[0], atol=1e-12)
+
+
+def test_lock_step_wait_expires_on_a_dead_trajectory(node_factory, executor):
+    # No setpoint within setpoint_wait (wall s, sim time standing still): the attitude is acted on
+    # with the latest setpoint, the expiry counted, and the staleness then nulls the demand.
+    rig = Rig(node_factory, executor, controller='p', await_setpoint=True, setpoint_wait=0.05)
+    rig.tick(2.0)
+    rig.send_setpoint(2.0, 1.0 * DEG, 0.0)
+    d = rig.send_attitude(2.02, 0.0, 0.0)
+    assert d.status == ValveDemand.STATUS_OK and rig.node.counts['setpoint_waits_expired'] == 1
+    np.testing.assert_allclose(d.length_desired, _expected_lengths(1.0 * DEG, 0.0, 0.0, 0.0)[0], atol=1e-12)
+    rig.tick(2.06)
+    d = rig.send_attitude(2.06, 0.0, 0.0)                # not held again: no setpoint since the expiry
+    assert d.status == ValveDemand.STATUS_STALE_SETPOINT and rig.node.counts['setpoint_waits_expired'] == 1
+
+
+def _stamped_setpoint(t, theta, phi=0.0):
+    msg = AttitudeSetpoint(theta=theta, phi=phi)
+    _time(msg.header.stamp, t)
+    return msg
+
+
 def test_invalid_gains_at_start_up_and_on_change(node_factory):
     with pytest.raises(InvalidParameterValueException, match='p.kp'):
         node_factory(ControllerNode, parameter_overrides=[Parameter('p.kp', value=-1.0)])

@@ -120,6 +120,18 @@ def test_out_of_order_demand_is_dropped(node_factory, executor):
     assert cmd.step == 51
 
 
+def test_a_repeated_demand_is_answered_with_the_same_command(node_factory, executor):
+    # the lock-step plant's re-offer of set 0 reaches the planner as the same demand again:
+    # the same command is published again (a plant that missed it gets it), not planned twice
+    rig = Rig(node_factory, executor)
+    first = rig.demand(1.0, [0.1, -0.1])
+    again = rig.demand(1.0, [0.1, -0.1])
+    assert again == first and rig.node.counts['repeated'] == 1
+    assert rig.node.counts['rejected_out_of_order'] == 0
+    later = rig.demand(1.02, [0.1, -0.1])                 # continues from the single plan
+    assert motions(later)[0].start_angle == pytest.approx(motions(first)[0].target_angle, abs=1e-3)
+
+
 def test_period_parameter(node_factory, executor):
     rig = Rig(node_factory, executor, period=0.01)
     assert rig.demand(0.5, [0.0, 0.0]).step == 50

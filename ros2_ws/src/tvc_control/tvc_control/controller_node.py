@@ -8,8 +8,11 @@ theta/phi), runs the controller of :mod:`tvc_control.controllers` and
 publishes ``valves/demand`` stamped with the attitude's stamp.
 
 The setpoint used for an attitude is the latest one stamped at or before the
-attitude's stamp (the trajectory node publishes each setpoint a period ahead,
-so in lock-step the pairing does not depend on arrival order).
+attitude's stamp (the trajectory node publishes each setpoint a period ahead).
+In lock-step (``await_setpoint``, set by the bring-up graph) an attitude that
+arrives before its setpoint is held until the setpoint comes, at most
+``setpoint_wait`` wall seconds, so a run does not depend on how the processes
+are scheduled (:mod:`tvc_control.demand_gate`).
 
 Fail-safe: a null demand (output 0, the valve at its null) with a status and a
 reason when the attitude is older than ``stale_periods`` periods (message
@@ -28,6 +31,7 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
@@ -35,7 +39,7 @@ from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import load_platform
 
 from .actuator_targets import ActuatorTargets
-from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate
+from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate, stamp_seconds
 from .controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
 from .parameters import declare
 from .run_node import run
@@ -85,16 +89,21 @@ class ControllerNode(Node):
         setpoint_stale = declare(
             self, 'setpoint_stale_periods', 2,
             'periods the setpoint used may lag the attitude before a null demand', lo=1, hi=10000)
+        await_setpoint = declare(
+            self, 'await_setpoint', False, 'lock-step: hold an attitude that arrives before its setpoint '
+            'until the setpoint comes (a run independent of process scheduling)', read_only=True)
+        wait = declare(self, 'setpoint_wait', 0.2, 'wall s an attitude is held for its setpoint (await_setpoint); '
+                       'below the plant\'s command_timeout', lo=0.001, hi=10.0, read_only=True)
         rate = declare(self, 'rate', self._platform.daq.rate, 'Hz: control rate (default: DAQ rate)',
                        lo=1.0, hi=1000.0, read_only=True)
         self._period = 1.0 / rate
 
         self._targets = ActuatorTargets(PlatformKinematics(self._platform, joint))
         self._gate = DemandGate(self._build({}), self._targets, self._period,
-                                stale, setpoint_stale)
+                                stale, setpoint_stale, await_setpoint)
         self._started: float | None = None   # first clock reading, s
         self.counts = {'demands': 0, 'null_demands': 0, 'rejected_attitude': 0, 'rejected_setpoint': 0,
-                       'saturated': 0}
+                       'saturated': 0, 'setpoint_waits_expired': 0}
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
 
         self._pub = self.create_publisher(ValveDemand, 'valves/demand', 10)
@@ -102,6 +111,9 @@ class ControllerNode(Node):
         self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
         self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
         self.create_timer(self._period, self._watchdog)
+        # wall clock: in lock-step sim time stands still while an attitude is held
+        self._wait_timer = self.create_timer(wait, self._on_wait_expired, autostart=False,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._publish_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(f'{self._gate.controller.kind} controller on the {joint} joint, '
@@ -140,12 +152,34 @@ class ControllerNode(Node):
         if why:
             self.counts['rejected_setpoint'] += 1
             self.get_logger().warning(why, throttle_duration_sec=1.0)
+        if self._gate.held_ready():
+            self._release()
 
     def _on_attitude(self, msg: Attitude) -> None:
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
         if not all(math.isfinite(v) for v in values):
             self.counts['rejected_attitude'] += 1
+        if self._gate.held is not None:      # a newer attitude: act on the held one with what is there
+            self._release(timed_out=True)
+        if self._gate.hold(msg):
+            self._wait_timer.reset()
+            return
         self._publish(msg.header.stamp, self._gate.on_attitude(msg, self._now()))
+
+    def _release(self, timed_out: bool = False) -> None:
+        self._wait_timer.cancel()
+        held, demand = self._gate.release(self._now(), timed_out)
+        self._publish(held.header.stamp, demand)
+
+    def _on_wait_expired(self) -> None:
+        if self._gate.held is not None:
+            self.counts['setpoint_waits_expired'] += 1
+            self.get_logger().warning(f'no setpoint for the attitude stamped '
+                                      f'{stamp_seconds(self._gate.held.header):.3f} s within setpoint_wait; '
+                                      'acting on the latest one', throttle_duration_sec=1.0)
+            self._release(timed_out=True)
+        else:
+            self._wait_timer.cancel()
 
     # --- outputs -----------------------------------------------------------
     def _now(self) -> float | None:
@@ -196,7 +230,8 @@ class ControllerNode(Node):
         status.level = DiagnosticStatus.OK if self._last_status == ValveDemand.STATUS_OK else DiagnosticStatus.WARN
         status.message = self._last_reason or 'ok'
         status.values = [KeyValue(key='controller', value=self._gate.controller.kind)] + \
-            [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
+            [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()] + \
+            [KeyValue(key='repeated_attitudes', value=str(self._gate.repeats))]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [status]

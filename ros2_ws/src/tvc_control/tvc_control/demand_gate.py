@@ -7,8 +7,16 @@ core otherwise.  ``ControllerNode`` wraps it; the offline replay
 
 Pairing: the setpoint used for an attitude is the latest valid one stamped at
 or before the attitude's stamp.  The trajectory node publishes each setpoint a
-period ahead, so in lock-step the pairing does not depend on which of the two
-messages arrives first.
+period ahead, so it is normally there first.  Not always: the trajectory is
+another process, and on a loaded machine it can lag the attitude by a period,
+which would pair the attitude with the previous setpoint and make a lock-step
+run depend on scheduling.  With ``await_setpoint`` (lock-step) an attitude
+newer than every setpoint kept is held (:meth:`DemandGate.hold`) until a
+setpoint stamped at or after it arrives, or until the node's wall-clock wait
+expires (:meth:`DemandGate.release`; a dead trajectory then nulls through the
+setpoint staleness, and later attitudes are not held until a setpoint arrives
+again).  The first attitude waits too, so that even the first steps of a run
+do not depend on which node started first.
 
 Null demand (output 0: the valves at their null, the actuators hold) when
 an input is non-finite, no setpoint applies yet, the attitude is older than
@@ -18,6 +26,11 @@ against stamp: in real time the attitude's transport delay, already bounded by
 ``stale_periods``, must not age the setpoint too), or the attitude
 source is still initialising or degraded (acting on an uncalibrated estimate
 would move the table and spoil the at-rest calibration, sec. 5.4.1).
+
+A repeat of the last attitude (same stamp, angles and status: the lock-step plant's
+re-offer of set 0 coming down the loop) is answered with the same demand
+again, not a second controller update, so a planner that missed the first
+one gets it.
 """
 
 from __future__ import annotations
@@ -78,14 +91,21 @@ class DemandGate:
         Control period, s.
     stale_periods, setpoint_stale_periods : int
         Staleness limits of the attitude and of the setpoint used, in periods.
+    await_setpoint : bool
+        Lock-step: hold an attitude until its setpoint arrives (see the module).
     """
 
     def __init__(self, controller, targets: ActuatorTargets, period: float, stale_periods: int,
-                 setpoint_stale_periods: int):
+                 setpoint_stale_periods: int, await_setpoint: bool = False):
         self.controller, self.targets, self.period = controller, targets, period
         self.stale_periods, self.setpoint_stale_periods = stale_periods, setpoint_stale_periods
+        self.await_setpoint = await_setpoint
         self.setpoints: deque = deque(maxlen=SETPOINT_BUFFER)
         self.setpoint_invalid = ''
+        self.held = None                  # the attitude awaiting its setpoint
+        self.repeats = 0                  # repeated attitudes answered with the last demand
+        self._answered: tuple[tuple, Demand] | None = None   # (stamp, angles, status) of the last attitude, its demand
+        self.wait_expired = False         # the last wait timed out and no setpoint came since
         self.last_attitude: float | None = None    # stamp of the last finite attitude, s
         self.last_actual = targets.kinematics.neutral_length.copy()
         self.reset_pending = False
@@ -105,10 +125,42 @@ class DemandGate:
         values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
         if not all(math.isfinite(v) for v in values):
             self.setpoint_invalid = f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
-            return self.setpoint_invalid
-        self.setpoints.append(msg)
-        self.setpoint_invalid = ''
-        return ''
+        else:
+            self.setpoints.append(msg)
+            self.setpoint_invalid = ''
+        self.wait_expired = False
+        return self.setpoint_invalid
+
+    def hold(self, msg) -> bool:
+        """Hold attitude ``msg`` if its setpoint is still to come; True if held.
+
+        Only with ``await_setpoint`` and no expired wait since the last setpoint
+        (a graph without a trajectory costs one wait, not one per attitude).  The
+        caller releases a previously held attitude first.
+        """
+        if not self.await_setpoint or self.wait_expired or self.held is not None:
+            return False
+        if self._newest_setpoint() >= stamp_seconds(msg.header) - STAMP_TOLERANCE:
+            return False
+        self.held = msg
+        return True
+
+    def held_ready(self) -> bool:
+        """Whether the held attitude's setpoint has arrived (or a setpoint was rejected)."""
+        if self.held is None:
+            return False
+        return bool(self.setpoint_invalid) or \
+            self._newest_setpoint() >= stamp_seconds(self.held.header) - STAMP_TOLERANCE
+
+    def _newest_setpoint(self) -> float:
+        """Stamp of the newest setpoint kept, s (-inf before any)."""
+        return max((stamp_seconds(sp.header) for sp in self.setpoints), default=-math.inf)
+
+    def release(self, now: float | None, timed_out: bool = False):
+        """The held attitude and its demand (:meth:`on_attitude`); ``timed_out``: the wait expired."""
+        msg, self.held = self.held, None
+        self.wait_expired = timed_out
+        return msg, self.on_attitude(msg, now)
 
     def setpoint_for(self, stamp: float):
         """The latest setpoint stamped at or before ``stamp`` (s), or None."""
@@ -123,6 +175,15 @@ class DemandGate:
         """The demand for one attitude; ``now`` is the node clock, s (None before any clock)."""
         stamp = stamp_seconds(msg.header)
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
+        key = (stamp, values, msg.status)
+        if self._answered is not None and self._answered[0] == key:
+            self.repeats += 1
+            return self._answered[1]
+        d = self._demand(msg, stamp, values, now)
+        self._answered = (key, d)
+        return d
+
+    def _demand(self, msg, stamp: float, values: tuple, now: float | None) -> Demand:
         if not all(math.isfinite(v) for v in values):
             return self._null(ValveDemand.STATUS_INVALID_INPUT,
                               f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}')
@@ -171,10 +232,11 @@ class DemandGate:
         """State to :meth:`restore` (the replay tries alternatives)."""
         integral = getattr(self.controller, 'integral', None)
         return (tuple(self.setpoints), self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
-                self.reset_pending, None if integral is None else integral.copy())
+                self.reset_pending, None if integral is None else integral.copy(), self._answered)
 
     def restore(self, s: tuple) -> None:
         self.setpoints = deque(s[0], maxlen=SETPOINT_BUFFER)
         self.setpoint_invalid, self.last_attitude, self.last_actual, self.reset_pending = s[1:5]
         if s[5] is not None:
             self.controller.integral = s[5].copy()
+        self._answered = s[6]

@@ -10,7 +10,9 @@ carries the demand's stamp (lock-step rule of CONTRACTS.md) and
 Bad input never reaches the planners: a demand with a NaN or infinite spool
 angle is counted, logged and answered with a null command (both valves planned
 to the null); a demand whose stamp does not follow the last one is counted,
-logged and dropped (the planners' time only moves forward).  A demand whose
+logged and dropped (the planners' time only moves forward), except a repeat of
+the last demand (the lock-step plant's re-offer of set 0 coming down the loop),
+answered with the last command again (not planned twice).  A demand whose
 status is not OK is answered with a null command (``null = true``, both
 valves planned to the null).  Counts on ``/diagnostics`` at about 1 Hz.
 """
@@ -30,6 +32,9 @@ from tvc_model.stepper import SpoolMotion, StepperPlanner
 
 from .parameters import declare
 from .run_node import run
+
+
+EPOCH_NS = 1000 * 10 ** 9     # ns: the planner's time origin is a whole multiple of 1000 s
 
 
 class PlannerNode(Node):
@@ -58,10 +63,11 @@ class PlannerNode(Node):
                                's: control period; command.step = round(stamp / period) '
                                '(default: 1 / platform daq.rate)', lo=1e-4, hi=1.0)
         self._planners = [StepperPlanner(self._valve) for _ in range(2)]
-        self._epoch_ns: int | None = None       # first stamp: planner time 0
+        self._epoch_ns: int | None = None       # planner time 0 (see _on_demand)
         self._last_ns: int | None = None
+        self._last: tuple[ValveDemand, ValveCommand] | None = None   # last demand planned, its command
         self.counts = {'demands': 0, 'commands': 0, 'null_commands': 0, 'rejected_non_finite': 0,
-                       'rejected_out_of_order': 0, 'clipped': 0}
+                       'rejected_out_of_order': 0, 'clipped': 0, 'repeated': 0}
         self._reported = dict(self.counts)
         self._pub = self.create_publisher(ValveCommand, 'valves/command', 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -84,6 +90,10 @@ class PlannerNode(Node):
     def _on_demand(self, msg: ValveDemand) -> None:
         self.counts['demands'] += 1
         stamp_ns = Time.from_msg(msg.header.stamp).nanoseconds
+        if self._last is not None and self._last[0] == msg:
+            self.counts['repeated'] += 1
+            self._pub.publish(self._last[1])
+            return
         if self._last_ns is not None and stamp_ns <= self._last_ns:
             self.counts['rejected_out_of_order'] += 1
             self.get_logger().warn(f'dropped valves/demand stamped {stamp_ns * 1e-9:.6f} s: not after '
@@ -91,7 +101,10 @@ class PlannerNode(Node):
             return
         self._last_ns = stamp_ns
         if self._epoch_ns is None:
-            self._epoch_ns = stamp_ns
+            # the first stamp rounded down to a whole EPOCH: planner times stay small (wall-clock
+            # stamps are ~1.7e9 s, where a double resolves only 0.2 us), and two runs with the same
+            # stamps plan bit for bit the same whichever demand the planner happened to hear first
+            self._epoch_ns = stamp_ns - stamp_ns % EPOCH_NS
         targets = [float(x) for x in msg.spool_angle]
         null = msg.status != ValveDemand.STATUS_OK
         if not all(math.isfinite(x) for x in targets):
@@ -113,6 +126,7 @@ class PlannerNode(Node):
         cmd.step = int(round(stamp_ns * 1e-9 / self._period))
         cmd.valves = [_profile(planner.plan(t, x)) for planner, x in zip(self._planners, targets)]
         cmd.null = null
+        self._last = (msg, cmd)
         self._pub.publish(cmd)
         self.counts['commands'] += 1
         self.counts['null_commands'] += null

@@ -1,0 +1,85 @@
+"""A lock-step run is a function of its parameters, not of how the processes were scheduled.
+
+Two runs of the same experiment (the homokinetic circle with the IMU filter in
+the loop, sec. 6.2: plant, estimator, trajectory, controller, planner and
+recorder, each its own process) run at the same time on two DDS domains, so
+they compete for the CPU and every hop is delayed differently.  Their
+recorded ground truth, attitudes, setpoints, demands and commands must be
+identical, field for field (floats exactly), message for message.  Before the controller waited
+for each attitude's setpoint (``await_setpoint``), a setpoint one period late
+paired the attitude with the previous one and the runs drifted apart by up to
+0.7 deg.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from mcap_ros2._dynamic import generate_dynamic
+
+from tvc_bags.reader import BagReader
+from tvc_bringup.graph import simulation_graph
+from tvc_bringup.launcher import Graph, parse_launch_arguments
+from tvc_bringup.ament import share_directory
+from tvc_testing.fixtures import next_domain_id, ros_env
+
+NS = 'determinism'
+ARGS = ('joint:=homokinetic', 'attitude_source:=estimator', 'load:=load1', 'trajectory:=circle',
+        'controller:=p', 'duration:=3.5', f'namespace:={NS}', 'mode:=lockstep', 'record:=true')
+TOPICS = ['sim/ground_truth', 'attitude', 'attitude/setpoint', 'valves/demand', 'valves/command']
+STARTUP_NS = 100_000_000   # ns of sim time at the start where the recorder may still be subscribing
+WALL = 240.0       # s: generous, two graphs share a loaded machine
+
+
+def _run(bag, domain: int, codes: dict) -> None:
+    opts = parse_launch_arguments([*ARGS, f'bag:={bag}'])
+    graph = Graph(simulation_graph(opts, share_directory), opts.namespace, env=ros_env(domain),
+                  echo=lambda line: None)
+    graph.start()
+    try:
+        codes[domain] = graph.wait(timeout=WALL)
+    finally:
+        graph.shutdown()
+
+
+def _messages(bag) -> dict[str, dict[int, set[str]]]:
+    """Per topic: header stamp (ns) -> the messages recorded with it, each as the repr of every field.
+
+    Not the raw CDR: its alignment padding is whatever was in the publisher's buffer.
+    """
+    reader = BagReader(bag)
+    defs = reader.definitions()
+    out = {}
+    for topic in TOPICS:
+        name = f'/{NS}/{topic}'
+        tname = reader.topics[name].type
+        decode = generate_dynamic(tname, defs[tname][1])[tname]
+        by_stamp = out[topic] = {}
+        for m in reader.messages(topics=[name]):
+            msg = decode(m.data)
+            stamp = msg.header.stamp
+            by_stamp.setdefault(stamp.sec * 1_000_000_000 + stamp.nanosec, set()).add(repr(msg))
+    return out
+
+
+def test_two_concurrent_lock_step_runs_are_identical(tmp_path):
+    codes: dict[int, int | None] = {}
+    domains = [next_domain_id(), next_domain_id()]
+    threads = [threading.Thread(target=_run, args=(tmp_path / f'run{i}', d, codes)) for i, d in enumerate(domains)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert [codes.get(d) for d in domains] == [0, 0]
+    a, b = _messages(tmp_path / 'run0'), _messages(tmp_path / 'run1')
+    # 3.5 s at 50 Hz: sets 0 to 175 of ground truth in both
+    assert sorted(a['sim/ground_truth']) == sorted(b['sim/ground_truth']) == [k * 20_000_000 for k in range(176)]
+    for topic in TOPICS:
+        common = sorted(set(a[topic]) & set(b[topic]))
+        # a recorder may subscribe another node's topic a step or two after set 0: only there
+        # may a stamp be missing from one bag
+        missing = sorted(set(a[topic]) ^ set(b[topic]))
+        assert all(k < STARTUP_NS for k in missing), (topic, [k * 1e-9 for k in missing])
+        assert len(common) >= 170, (topic, len(common))
+        diff = [k for k in common if a[topic][k] != b[topic][k]]
+        assert not diff, f'{topic}: {len(diff)} of {len(common)} stamps differ, the first at {diff[0] * 1e-9:.2f} s'
