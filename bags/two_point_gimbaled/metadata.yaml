@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 6000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 3084
+  message_count: 3066
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 27
+    message_count: 21
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 20
+    message_count: 15
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
@@ -102,7 +102,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac
-    message_count: 22
+    message_count: 20
   - topic_metadata:
       name: /tvc/valves/command
       type: tvc_interfaces/msg/ValveCommand
@@ -168,7 +168,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
-    message_count: 300
+    message_count: 301
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -190,7 +190,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 302
+    message_count: 301
   - topic_metadata:
       name: /tvc/actuators/state
       type: tvc_interfaces/msg/ActuatorState
@@ -212,7 +212,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0993cdebd59d23933d65023352f07b204492c386531d5762a4bb9047a0d00f7b
-    message_count: 302
+    message_count: 301
   - topic_metadata:
       name: /tvc/gimbal/joint_states
       type: sensor_msgs/msg/JointState
@@ -234,7 +234,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 302
+    message_count: 301
   - topic_metadata:
       name: /tvc/imu/lower/data_raw
       type: sensor_msgs/msg/Imu
@@ -256,7 +256,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-    message_count: 302
+    message_count: 301
   - topic_metadata:
       name: /tvc/imu/upper/data_raw
       type: sensor_msgs/msg/Imu
@@ -278,7 +278,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-    message_count: 302
+    message_count: 301
   - topic_metadata:
       name: /tvc/sim/ground_truth
       type: tvc_interfaces/msg/GroundTruth
@@ -300,7 +300,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_2b45735a777cc227bb10fb13d319241f20f4ea83fff8373a3ac827e9d36c687c
-    message_count: 302
+    message_count: 301
   - topic_metadata:
       name: /tvc/valves/demand
       type: tvc_interfaces/msg/ValveDemand
@@ -333,6 +333,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 6000000000
-    message_count: 3084
+    message_count: 3066
   custom_data: null
   ros_distro: jazzy

@@ -59,5 +59,6 @@ def test_thesis_findings_on_the_reference_bags():
     assert len(found) == 6
     # what the simulation reproduces (the closing note of the control issue has the figures)
     for name in ('full valve opening after a setpoint change (two points)',
+                 'circle: controller output nearly independent of the load',
                  '15 deg circle, load 2: HA1 saturates'):
         assert found[name].holds, found[name].measured
