@@ -2,6 +2,7 @@
 only on command, fail-safe null on a missing command, rejection of infeasible profiles."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -60,7 +61,8 @@ class Rig:
 
     def _on_truth(self, msg):
         self.truth.append(msg)
-        k = len(self.truth) - 1          # index of the set (stamps are wall times in realtime)
+        # index of the set: from the stamps (wall times in realtime, where a late tick skips sets)
+        k = round((_ns(msg.header.stamp) - _ns(self.truth[0].header.stamp)) / (PERIOD * 1e9))
         if k <= self.answer_until:
             self.send(msg.header.stamp, k)
 
@@ -186,9 +188,31 @@ def test_realtime_watchdog_nulls_the_valves_when_the_controller_stops(node_facto
     assert plant.stats['missed'] >= 2
     for s in plant.spools:
         assert trajectory_violations(s.plans, VALVE) == []
-    # stamps: one set per period on the node clock, exactly one period apart
-    ns = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in rig.truth]
-    assert set(np.diff(ns)) == {round(PERIOD * 1e9)}
+    # stamps: on the period grid of the node clock, one period apart but where a late tick stepped
+    # several periods (counted as overrun; none on an idle machine)
+    steps = np.diff([_ns(m.header.stamp) for m in rig.truth]) / round(PERIOD * 1e9)
+    assert np.all(steps == np.round(steps)) and np.all(steps >= 1)
+    assert np.sum(steps - 1) <= plant.stats['overrun']
+
+
+def test_realtime_late_tick_steps_every_period_due(node_factory, executor):
+    # An overloaded machine: the executor does not run for ten periods.  The next tick steps all of
+    # them, so the sensor stamps keep up with the node clock instead of falling behind it for good.
+    rig = Rig(node_factory, executor, mode='realtime')
+    assert rig.spin_until(lambda: len(rig.truth) >= 5, timeout=10.0)
+    plant = rig.plant
+    steps, n = plant.stats['steps'], len(rig.truth)
+    time.sleep(10 * PERIOD)
+    assert rig.spin_until(lambda: len(rig.truth) > n, timeout=5.0)
+    late = rig.truth[n]
+    now = plant.get_clock().now().nanoseconds
+    assert now - _ns(late.header.stamp) < 2 * PERIOD * 1e9
+    assert plant.stats['overrun'] >= 8 and plant.stats['steps'] - steps >= 9
+    assert _ns(late.header.stamp) - _ns(rig.truth[n - 1].header.stamp) >= 9 * PERIOD * 1e9
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 10 ** 9 + stamp.nanosec
 
 
 def test_homokinetic_ground_truth_is_complete_and_consistent(node_factory, executor):

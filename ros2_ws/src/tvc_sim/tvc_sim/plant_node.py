@@ -16,8 +16,9 @@ must be false).  The waiting is a state machine: the command callback and a
 wall-clock timeout timer each advance one step, so the executor never blocks.
 
 Real time (``mode: realtime``): a 50 Hz timer on the node clock advances one
-period with the latest commanded profiles; a watchdog sends the valves to null
-after ``watchdog_periods`` periods without a valid command.
+period with the latest commanded profiles (every period due when a tick comes
+late, so the sensor stamps keep up with the clock); a watchdog sends the valves
+to null after ``watchdog_periods`` periods without a valid command.
 
 ``/diagnostics`` (about 1 Hz): steps, missed, rejected, discarded and
 re-synchronised commands, compute time per step.
@@ -126,7 +127,7 @@ class PlantNode(Node):
         # counters and state of the step loop
         self.step = 0                  # index of the last published sensor set
         self.stats = {'steps': 0, 'missed': 0, 'rejected': 0, 'discarded': 0, 'resynchronised': 0,
-                      'start_retries': 0}
+                      'start_retries': 0, 'overrun': 0}
         self.compute_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)      # wall s per step
         self.compute_cpu_times: deque[float] = deque(maxlen=COMPUTE_WINDOW)  # thread CPU s per step
         self.finished = False
@@ -413,14 +414,31 @@ class PlantNode(Node):
         Set k is stamped ``origin + k * period`` on the node clock (origin: the
         first tick), the nominal time of its tick: the timer does not drift, and
         planners that time their profiles from the stamps then agree exactly
-        with the plant's own period.
+        with the plant's own period.  A tick that comes a period or more late
+        (an overloaded machine: the timer skips the periods it missed) steps
+        every period due, each through the watchdog, and publishes the last
+        set, so the stamps stay within a period of the node clock as a real
+        DAQ's do (counted as ``overrun``).
         """
         start, cpu = time.perf_counter(), time.thread_time()
+        now_ns = self.get_clock().now().nanoseconds
         if not self._started:
             self._started = True
-            self._rt_origin_ns = self.get_clock().now().nanoseconds
+            self._rt_origin_ns = now_ns
             self._publish_set(self._rt_origin_ns)
             return
+        due = max(1, (now_ns - self._rt_origin_ns) // self.period_ns - self.step)
+        self.stats['overrun'] += due - 1
+        for _ in range(due):
+            self._step_realtime()
+            if self.finished:
+                break
+        else:
+            self._publish_set(self._rt_origin_ns + self.t_ns(self.step))
+        self._record_compute(start, cpu)
+
+    def _step_realtime(self) -> None:
+        """Realtime: one period with the latest command (or the watchdog); ends the run at its duration."""
         t0 = self.t_ns(self.step) * 1e-9
         msg, self._pending = self._pending, None
         if msg is not None and self._apply(msg, t0):
@@ -436,9 +454,8 @@ class PlantNode(Node):
         self._integrate(t0)
         self.step += 1
         self.stats['steps'] += 1
-        self._publish_set(self._rt_origin_ns + self.t_ns(self.step))
-        self._record_compute(start, cpu)
         if self._last_step is not None and self.step >= self._last_step:
+            self._publish_set(self._rt_origin_ns + self.t_ns(self.step))
             self._finish()
 
     def _finish(self) -> None:
