@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'graph = tvc_bringup.launcher:main',
+            'composed = tvc_bringup.composed:main',
             'experiment = tvc_bringup.experiments:main',
             'findings = tvc_bringup.findings:main',
             'evaluate = tvc_bringup.evaluate:main',

@@ -1,7 +1,8 @@
 """Whole-graph figures: lock-step real-time factor, real-time latency and jitter, CPU and memory per node.
 
 Runs the simulation graph (homokinetic, load 1, circle, P controller,
-complementary filter) as separate processes, as `tvc_bringup graph` does,
+complementary filter) as separate processes, as `tvc_bringup graph` does, and
+composed in one process (`tvc_bringup composed`, rclpy's EventsExecutor),
 observed by an in-process LatencyProbe on a private DDS domain.
 """
 import os
@@ -15,17 +16,19 @@ from rclpy.executors import SingleThreadedExecutor
 
 from tvc_bringup import process_stats
 from tvc_bringup.ament import share_directory
-from tvc_bringup.graph import simulation_graph
+from tvc_bringup.graph import NodeSpec, simulation_graph
 from tvc_bringup.latency_probe_node import LatencyProbe
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 
 DOMAIN = 77
 
 
-def run(args, wall_limit, sample_after=None):
+def run(args, wall_limit, sample_after=None, composed=False):
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     opts = parse_launch_arguments(args)
-    graph = Graph(simulation_graph(opts, share_directory), opts.namespace, env=env, echo=lambda line: None)
+    specs = ([NodeSpec('tvc_bringup', 'composed', 'composed', arguments=list(args), required=True)] if composed
+             else simulation_graph(opts, share_directory))
+    graph = Graph(specs, opts.namespace, env=env, echo=lambda line: None)
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     probe = LatencyProbe(namespace=opts.namespace, context=ctx)
@@ -58,22 +61,30 @@ def run(args, wall_limit, sample_after=None):
     return probe, stats
 
 
-def main():
-    probe, _ = run(['mode:=lockstep', 'duration:=10.0'], wall_limit=120.0)
-    print(f'graph_lockstep_rtf: {probe.real_time_factor():.1f} x')
+def report(prefix, composed):
+    # the RTF is taken between the first and the last /clock the probe sees: a run of a few wall
+    # seconds, so that the probe's discovery of the plant is a small part of it
+    duration = 30.0 if composed else 10.0
+    probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed)
+    print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
 
-    probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=14.0, sample_after=4.0)
+    probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=14.0, sample_after=4.0, composed=composed)
     lat = probe.latencies()
     if lat.size:
-        print(f'graph_realtime_latency_p50: {np.percentile(lat, 50) * 1e3:.3f} ms')
-        print(f'graph_realtime_latency_p99: {np.percentile(lat, 99) * 1e3:.3f} ms')
+        print(f'{prefix}_realtime_latency_p50: {np.percentile(lat, 50) * 1e3:.3f} ms')
+        print(f'{prefix}_realtime_latency_p99: {np.percentile(lat, 99) * 1e3:.3f} ms')
     iv = probe.sensor_intervals()
     if iv.size:
-        print(f'graph_realtime_period_jitter_std: {np.std(iv) * 1e3:.3f} ms')
-        print(f'graph_realtime_period_jitter_max: {np.max(np.abs(iv - 0.02)) * 1e3:.3f} ms')
+        print(f'{prefix}_realtime_period_jitter_std: {np.std(iv) * 1e3:.3f} ms')
+        print(f'{prefix}_realtime_period_jitter_max: {np.max(np.abs(iv - 0.02)) * 1e3:.3f} ms')
     for name, (cpu, rss) in stats.items():
-        print(f'graph_node_{name}_cpu: {cpu * 100:.1f} %')
-        print(f'graph_node_{name}_rss: {rss / 2**20:.1f} MiB')
+        print(f'{prefix}_node_{name}_cpu: {cpu * 100:.1f} %')
+        print(f'{prefix}_node_{name}_rss: {rss / 2**20:.1f} MiB')
+
+
+def main():
+    report('graph', composed=False)
+    report('graph_composed', composed=True)
 
 
 if __name__ == '__main__':

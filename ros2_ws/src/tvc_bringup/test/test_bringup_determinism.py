@@ -5,7 +5,9 @@ the loop, sec. 6.2: plant, estimator, trajectory, controller, planner and
 recorder, each its own process) run at the same time on two DDS domains, so
 they compete for the CPU and every hop is delayed differently.  Their
 recorded ground truth, attitudes, setpoints, demands and commands must be
-identical, field for field (floats exactly), message for message.  Before the controller waited
+identical, field for field (floats exactly), message for message; and so
+must a run of the composed graph (``tvc_bringup composed``: the same nodes in
+one process and one executor) against a run of the processes.  Before the controller waited
 for each attitude's setpoint (``await_setpoint``), a setpoint one period late
 paired the attitude with the previous one and the runs drifted apart by up to
 0.7 deg.
@@ -13,14 +15,17 @@ paired the attitude with the previous one and the runs drifted apart by up to
 
 from __future__ import annotations
 
+import subprocess
 import threading
+
+import pytest
 
 from mcap_ros2._dynamic import generate_dynamic
 
 from tvc_bags.reader import BagReader
 from tvc_bringup.graph import simulation_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
-from tvc_bringup.ament import share_directory
+from tvc_bringup.ament import find_executable, share_directory
 from tvc_testing.fixtures import next_domain_id, ros_env
 
 NS = 'determinism'
@@ -62,16 +67,13 @@ def _messages(bag) -> dict[str, dict[int, set[str]]]:
     return out
 
 
-def test_two_concurrent_lock_step_runs_are_identical(tmp_path):
-    codes: dict[int, int | None] = {}
-    domains = [next_domain_id(), next_domain_id()]
-    threads = [threading.Thread(target=_run, args=(tmp_path / f'run{i}', d, codes)) for i, d in enumerate(domains)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert [codes.get(d) for d in domains] == [0, 0]
-    a, b = _messages(tmp_path / 'run0'), _messages(tmp_path / 'run1')
+def _run_composed(bag, domain: int, codes: dict) -> None:
+    cmd = [str(find_executable('tvc_bringup', 'composed')), *ARGS, f'bag:={bag}']
+    codes[domain] = subprocess.run(cmd, env=ros_env(domain), stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL, timeout=WALL).returncode
+
+
+def _assert_identical(a: dict, b: dict) -> None:
     # 3.5 s at 50 Hz: sets 0 to 175 of ground truth in both
     assert sorted(a['sim/ground_truth']) == sorted(b['sim/ground_truth']) == [k * 20_000_000 for k in range(176)]
     for topic in TOPICS:
@@ -83,3 +85,19 @@ def test_two_concurrent_lock_step_runs_are_identical(tmp_path):
         assert len(common) >= 170, (topic, len(common))
         diff = [k for k in common if a[topic][k] != b[topic][k]]
         assert not diff, f'{topic}: {len(diff)} of {len(common)} stamps differ, the first at {diff[0] * 1e-9:.2f} s'
+
+
+@pytest.mark.parametrize('second', ['processes', 'composed'])
+def test_two_concurrent_lock_step_runs_are_identical(tmp_path, second):
+    """Two graphs of processes at once; then a graph of processes and the composed graph."""
+    codes: dict[int, int | None] = {}
+    domains = [next_domain_id(), next_domain_id()]
+    runners = [_run, _run if second == 'processes' else _run_composed]
+    threads = [threading.Thread(target=r, args=(tmp_path / f'run{i}', d, codes))
+               for i, (r, d) in enumerate(zip(runners, domains))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert [codes.get(d) for d in domains] == [0, 0]
+    _assert_identical(_messages(tmp_path / 'run0'), _messages(tmp_path / 'run1'))

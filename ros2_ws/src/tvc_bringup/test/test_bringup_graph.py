@@ -92,3 +92,17 @@ def test_bad_launch_arguments(args, match):
 def test_override_of_unknown_node():
     with pytest.raises(ValueError, match="unknown node 'planer'"):
         simulation_graph(parse_launch_arguments(['planer.period:=0.01']), fake_share)
+
+
+def test_composed_runner_rejects_bad_arguments_and_uncomposable_nodes(capsys):
+    from tvc_bringup import composed
+    assert composed.main(['joint:=ball']) == 2
+    assert "joint='ball'" in capsys.readouterr().err
+    with pytest.raises(LookupError, match='tvc_daq_bridge serial cannot be composed'):
+        composed.node_class(NodeSpec('tvc_daq_bridge', 'serial', 'daq_bridge'))
+    # every node of every simulation graph has a class here (the recorder runs apart)
+    for args in (['attitude_source:=estimator'], ['joint:=gimbaled', 'attitude_source:=encoders',
+                                                  'shadow_estimator:=true', 'record:=true', 'bag:=/tmp/x']):
+        for spec in simulation_graph(parse_launch_arguments(args), fake_share):
+            if (spec.package, spec.executable) not in composed.SEPARATE:
+                assert composed.node_class(spec).__name__.endswith('Node')

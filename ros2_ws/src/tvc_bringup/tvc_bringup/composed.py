@@ -1,0 +1,132 @@
+"""``ros2 run tvc_bringup composed [name:=value ...]``: the simulation graph in one process.
+
+The nodes, names, parameters and remaps of ``graph sim`` (the same
+:func:`tvc_bringup.graph.simulation_graph`, the same launch arguments), each
+node class built with the command-line arguments its process would get, all
+added to one executor: rclpy's C++ ``EventsExecutor`` by default (rclpy
+rebuilds a wait set of every timer, subscription, service and QoS event of every
+node on each turn of its Python executors, which is most of a lock-step step's
+cost), or ``--executor single`` for the standard one.  The nodes still talk over
+DDS topics, so anything outside the process (a recorder, ``ros2 topic echo``, a
+probe) sees the same graph.  What it gives up is per-node isolation: a node
+cannot be killed and restarted alone.
+
+The recorder (``record:=true``) stays a process of its own, as ``ros2 bag
+record`` would (the EventsExecutor does not take the subscriptions it creates as
+topics appear).  The run ends when the lock-step plant reaches its duration
+(exit 0) or on SIGINT/SIGTERM; the recorder is then stopped and its bag
+finalised.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import signal
+import sys
+import threading
+import time
+from typing import Sequence
+
+import rclpy
+from rclpy.context import Context
+from rclpy.exceptions import ParameterException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+
+from tvc_model.params import ParameterError
+
+from .ament import share_directory
+from .graph import NodeSpec, simulation_graph
+from .launcher import Graph, parse_launch_arguments
+
+#: (package, executable) -> the node class its entry point runs
+NODE_CLASSES = {
+    ('tvc_sim', 'plant'): 'tvc_sim.plant_node:PlantNode',
+    ('tvc_estimation', 'complementary'): 'tvc_estimation.estimator_node:EstimatorNode',
+    ('tvc_estimation', 'encoders'): 'tvc_estimation.encoder_node:EncoderNode',
+    ('tvc_control', 'trajectory'): 'tvc_control.trajectory_node:TrajectoryNode',
+    ('tvc_control', 'controller'): 'tvc_control.controller_node:ControllerNode',
+    ('tvc_control', 'planner'): 'tvc_control.planner_node:PlannerNode',
+}
+SEPARATE = {('tvc_bags', 'record')}   # run as processes of their own (see the module docstring)
+EXECUTORS = {'events': EventsExecutor, 'single': SingleThreadedExecutor}
+DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
+
+
+def node_class(spec: NodeSpec) -> type:
+    """The node class of ``spec``'s executable (LookupError if it has none here)."""
+    try:
+        module, name = NODE_CLASSES[(spec.package, spec.executable)].split(':')
+    except KeyError:
+        raise LookupError(f'{spec.package} {spec.executable} cannot be composed') from None
+    return getattr(importlib.import_module(module), name)
+
+
+def make_node(spec: NodeSpec, namespace: str, context: Context):
+    """Build ``spec``'s node in ``context`` with the arguments its own process would get."""
+    return node_class(spec)(context=context, cli_args=spec.ros_arguments(namespace))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog='ros2 run tvc_bringup composed',
+        description='The simulation graph (same nodes, names, parameters and remaps as graph sim) in one '
+                    'process and one executor.')
+    parser.add_argument('arguments', nargs='*', metavar='name:=value', help='launch arguments, as for graph sim')
+    parser.add_argument('--executor', choices=sorted(EXECUTORS), default='events',
+                        help='events: rclpy.experimental.EventsExecutor (default); single: SingleThreadedExecutor')
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parser.parse_args(argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv)
+    try:
+        opts = parse_launch_arguments(args.arguments)
+        specs = simulation_graph(opts, share_directory)
+        separate = Graph([s for s in specs if (s.package, s.executable) in SEPARATE], opts.namespace)
+        specs = [s for s in specs if (s.package, s.executable) not in SEPARATE]
+        for spec in specs:
+            node_class(spec)
+    except (ValueError, LookupError) as exc:
+        print(f'composed: error: {exc}', file=sys.stderr)
+        return 2
+
+    separate.start()      # first: the plant's start handshake waits for the recorder
+    context = Context()
+    rclpy.init(args=[], context=context)
+    nodes = []
+    try:
+        for spec in specs:
+            nodes.append(make_node(spec, opts.namespace, context))
+    except (ValueError, ParameterError, ParameterException, OSError, SystemExit) as exc:
+        print(f'composed: invalid parameters of {spec.name}: {exc}', file=sys.stderr)
+        for node in nodes:
+            node.destroy_node()
+        context.try_shutdown()
+        separate.shutdown()
+        return 1
+    plant = next(n for n, s in zip(nodes, specs) if s.executable == 'plant')
+    executor = EXECUTORS[args.executor](context=context)
+    for node in nodes:
+        executor.add_node(node)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        while not stop.is_set() and not plant.finished and context.ok():
+            executor.spin_once(timeout_sec=0.1)
+        if plant.finished:
+            plant._publish_diagnostics()
+            end = time.monotonic() + DRAIN
+            while time.monotonic() < end and context.ok():
+                executor.spin_once(timeout_sec=0.05)
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        context.try_shutdown()
+        separate.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
