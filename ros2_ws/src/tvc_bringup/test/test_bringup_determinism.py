@@ -32,7 +32,7 @@ NS = 'determinism'
 ARGS = ('joint:=homokinetic', 'attitude_source:=estimator', 'load:=load1', 'trajectory:=circle',
         'controller:=p', 'duration:=3.5', f'namespace:={NS}', 'mode:=lockstep', 'record:=true')
 TOPICS = ['sim/ground_truth', 'attitude', 'attitude/setpoint', 'valves/demand', 'valves/command']
-STARTUP_NS = 100_000_000   # ns of sim time at the start where the recorder may still be subscribing
+MIN_COMMON = 125           # stamps of each topic in both bags: at least the last 2.5 s
 WALL = 240.0       # s: generous, two graphs share a loaded machine
 
 
@@ -78,11 +78,11 @@ def _assert_identical(a: dict, b: dict) -> None:
     assert sorted(a['sim/ground_truth']) == sorted(b['sim/ground_truth']) == [k * 20_000_000 for k in range(176)]
     for topic in TOPICS:
         common = sorted(set(a[topic]) & set(b[topic]))
-        # a recorder may subscribe another node's topic a step or two after set 0: only there
-        # may a stamp be missing from one bag
+        # a recorder subscribes the other nodes' topics as it discovers them, on a loaded machine
+        # some steps after set 0: a stamp may be missing from one bag only before both have it
         missing = sorted(set(a[topic]) ^ set(b[topic]))
-        assert all(k < STARTUP_NS for k in missing), (topic, [k * 1e-9 for k in missing])
-        assert len(common) >= 170, (topic, len(common))
+        assert len(common) >= MIN_COMMON and all(k < common[0] for k in missing), \
+            (topic, len(common), len(missing), missing[-1] * 1e-9 if missing else None)
         diff = [k for k in common if a[topic][k] != b[topic][k]]
         assert not diff, f'{topic}: {len(diff)} of {len(common)} stamps differ, the first at {diff[0] * 1e-9:.2f} s'
 

@@ -271,7 +271,14 @@ class Series4:
         return i, j
 
 
+def _first_per_stamp(msgs: list[tuple[int, Any]]) -> list[tuple[int, Any]]:
+    """The first message of each header stamp: a node answers the plant's re-offer of set 0 again."""
+    seen: set[int] = set()
+    return [(t, m) for t, m in msgs if not (stamp_ns(m.header) in seen or seen.add(stamp_ns(m.header)))]
+
+
 def _attitude_series(msgs: list[tuple[int, Any]], get=lambda m: m) -> Series4:
+    msgs = _first_per_stamp(msgs)
     stamps = np.array([stamp_ns(m.header) for _, m in msgs], dtype=np.int64)
     ang = np.array([[getattr(get(m), a) for a in ANGLES] for _, m in msgs], dtype=float).reshape(-1, 4)
     status = np.array([int(getattr(get(m), 'status', 0)) for _, m in msgs], dtype=int)
@@ -287,7 +294,7 @@ def _encoder_series(msgs: list[tuple[int, Any]]) -> Series4:
         if 'gimbal_alpha_joint' not in pos or 'gimbal_beta_joint' not in pos:
             continue
         e = enc.update(stamp_seconds(m.header), pos['gimbal_alpha_joint'], pos['gimbal_beta_joint'])
-        if e is not None:
+        if e is not None and not (stamps and stamps[-1] == stamp_ns(m.header)):   # not a repeat's answer
             stamps.append(stamp_ns(m.header))
             ang.append([e.alpha, e.beta, e.theta, e.phi])
     return Series4(np.array(stamps, dtype=np.int64), np.array(ang, dtype=float).reshape(-1, 4),
@@ -435,7 +442,7 @@ def run_estimator(platform: Platform, config: EstimatorConfig,
         gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
         accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z])
         est = estimator.update(stamp_seconds(msg.header), gyro, accel)
-        if est is not None:
+        if est is not None and not (stamps and stamps[-1] == key):   # a repeat is answered, not re-estimated
             stamps.append(key)
             angles.append([est.alpha, est.beta, est.theta, est.phi])
             status.append(est.status)
