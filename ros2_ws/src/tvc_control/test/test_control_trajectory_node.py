@@ -160,7 +160,7 @@ def _run(ros_domain, *ros_args):
 def test_process_exits_non_zero_with_a_clear_error(ros_domain):
     proc = _run(ros_domain, '-p', 'trajectory:=spiral')
     out, err = proc.communicate(timeout=30)
-    assert proc.returncode == 1
+    assert proc.returncode == 2
     assert "invalid parameters: trajectory 'spiral' unknown" in err
 
 

@@ -37,12 +37,12 @@ from rclpy.node import Node
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import load_platform
+from tvc_runtime.runner import run
 
 from .actuator_targets import ActuatorTargets
 from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate, stamp_seconds
 from .controllers import KINDS, MODEL_BASED_GAINS, P_GAINS, PI_GAINS, make_controller
 from .parameters import declare
-from .run_node import run
 
 _GAIN_PARAMS = {'p': ('kp',), 'pi': ('kp', 'ki', 'windup_limit'),
                 'model_based': ('kv', 'ki', 'windup_limit')}

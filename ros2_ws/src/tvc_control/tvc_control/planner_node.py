@@ -29,9 +29,9 @@ from rclpy.time import Time
 from tvc_interfaces.msg import SpoolProfile, ValveCommand, ValveDemand
 from tvc_model.params import load_platform
 from tvc_model.stepper import SpoolMotion, StepperPlanner
+from tvc_runtime.runner import run
 
 from .parameters import declare
-from .run_node import run
 
 
 EPOCH_NS = 1000 * 10 ** 9     # ns: the planner's time origin is a whole multiple of 1000 s

@@ -28,9 +28,9 @@ from rosgraph_msgs.msg import Clock
 from tvc_interfaces.msg import AttitudeSetpoint
 from tvc_model.kinematics import JOINTS, PlatformKinematics
 from tvc_model.params import load_platform
+from tvc_runtime.runner import run
 
 from .parameters import declare
-from .run_node import run
 from .trajectories import KINDS, REACH_MODES, Reachability, Trajectory, TrajectorySpec
 
 FRAME_ID = 'base_link'     # fixed base frame F

@@ -17,10 +17,11 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from tvc_interfaces.msg import Attitude
+from tvc_runtime.runner import run
 
 from .defaults import node_defaults
 from .encoder_attitude import EncoderAttitude
-from .estimator_node import declare, run
+from .estimator_node import declare
 from .messages import attitude_message, stamp_seconds
 
 JOINT_NAMES = ('gimbal_alpha_joint', 'gimbal_beta_joint')
@@ -79,7 +80,7 @@ class EncoderNode(Node):
 
 
 def main(args=None) -> None:
-    sys.exit(run(EncoderNode, args))
+    sys.exit(run(EncoderNode, 'encoders', args))
 
 
 if __name__ == '__main__':

@@ -14,16 +14,15 @@ import sys
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 from tvc_interfaces.msg import Attitude
 from tvc_model.params import load_platform
+from tvc_runtime.runner import run
 
 from .calibration import CalibrationLimits
 from .defaults import node_defaults
@@ -178,27 +177,8 @@ def declare(node: Node, defaults: dict[str, Any], specs: dict[str, tuple]) -> di
     return values
 
 
-def run(node_class: type[Node], args=None) -> int:
-    """Init, build ``node_class``, spin until Ctrl-C / SIGTERM; non-zero on bad parameters."""
-    rclpy.init(args=args)
-    try:
-        node = node_class()
-    except ValueError as e:
-        print(f'{node_class.__name__}: invalid parameters: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
-
 def main(args=None) -> None:
-    sys.exit(run(EstimatorNode, args))
+    sys.exit(run(EstimatorNode, 'complementary', args))
 
 
 if __name__ == '__main__':
