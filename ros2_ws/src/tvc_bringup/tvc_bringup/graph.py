@@ -169,6 +169,11 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude',
                                                  'valves/demand'] + (['sim/ground_truth'] if opts.record else [])
         plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
+        # every sim-time node's time source subscribes /clock, and the trajectory ticks on its own
+        # subscription too: none may miss the /clock of set 0
+        others = recorder_node(opts) + control_nodes(opts, share)
+        plant.parameters['start_clock_subscribers'] = sum(bool(n.parameters.get('use_sim_time')) for n in others) + \
+            sum(n.executable == 'trajectory' for n in others)
     # The recorder starts first so that it has discovered the topics before step 0.
     nodes = recorder_node(opts) + control_nodes(opts, share) + [plant]
     return _apply_overrides(nodes, opts)

@@ -28,6 +28,7 @@
     stale_periods: 5            # periods without attitude -> null demand
     setpoint_stale_periods: 2   # periods the setpoint used may lag the attitude -> null demand
     # Lock-step only (the bring-up graph sets it there): an attitude that arrives before its setpoint
-    # waits for it, at most setpoint_wait wall seconds (below the plant's command_timeout, 1 s).
+    # waits for it, at most setpoint_wait wall seconds: longer than the plant's re-offer of set 0
+    # (0.5 s: a setpoint lost while the nodes match comes again), shorter than its command_timeout (1 s).
     await_setpoint: false
-    setpoint_wait: 0.2          # wall s
+    setpoint_wait: 0.75         # wall s

@@ -92,8 +92,9 @@ class ControllerNode(Node):
         await_setpoint = declare(
             self, 'await_setpoint', False, 'lock-step: hold an attitude that arrives before its setpoint '
             'until the setpoint comes (a run independent of process scheduling)', read_only=True)
-        wait = declare(self, 'setpoint_wait', 0.2, 'wall s an attitude is held for its setpoint (await_setpoint); '
-                       'below the plant\'s command_timeout', lo=0.001, hi=10.0, read_only=True)
+        wait = declare(self, 'setpoint_wait', 0.75, 'wall s an attitude is held for its setpoint (await_setpoint): '
+                       'above the plant\'s re-offer of set 0 (0.5 s), below its command_timeout',
+                       lo=0.001, hi=10.0, read_only=True)
         rate = declare(self, 'rate', self._platform.daq.rate, 'Hz: control rate (default: DAQ rate)',
                        lo=1.0, hi=1000.0, read_only=True)
         self._period = 1.0 / rate

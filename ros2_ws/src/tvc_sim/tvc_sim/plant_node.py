@@ -199,6 +199,9 @@ class PlantNode(Node):
             ('start_publishers', ['valves/command'], desc('lockstep: topics that must each have a '
                                                           'publisher before set 0 (e.g. attitude/setpoint '
                                                           'for the trajectory)')),
+            ('start_clock_subscribers', 0, desc('lockstep: /clock subscribers (the sim-time nodes) there '
+                                                'must be before set 0, so that none misses its /clock',
+                                                ir=(0, 1000))),
             ('watchdog_periods', 2, desc('realtime: periods without a valid command before the '
                                          'valves go to null', ir=(1, 1000))),
             ('duration', 0.0, desc('sim s to run, then exit; 0 = forever', fr=(0.0, 1e6))),
@@ -250,9 +253,9 @@ class PlantNode(Node):
     def _try_start(self) -> None:
         """Lockstep: begin once the loop is connected (or start_timeout passed).
 
-        Connected: each of ``start_publishers`` (default ``valves/command``) has a publisher and
-        each of ``start_subscribers`` (default: any sensor topic) a subscriber, so that set 0 is
-        not published into the void.
+        Connected: each of ``start_publishers`` (default ``valves/command``) has a publisher,
+        each of ``start_subscribers`` (default: any sensor topic) a subscriber and ``/clock`` at
+        least ``start_clock_subscribers`` subscribers, so that set 0 is not published into the void.
         """
         sensor_topics = [*(f'imu/{n}/data_raw' for n in IMU_NAMES), 'gimbal/joint_states',
                          'actuators/state', 'sim/ground_truth']
@@ -260,7 +263,8 @@ class PlantNode(Node):
         listening = (all(self.count_subscribers(t) > 0 for t in required) if required
                      else any(self.count_subscribers(t) > 0 for t in sensor_topics))
         talking = all(self.count_publishers(t) > 0 for t in self.get_parameter('start_publishers').value if t)
-        connected = talking and listening
+        clocked = self.count_subscribers('/clock') >= self.get_parameter('start_clock_subscribers').value
+        connected = talking and listening and clocked
         if not connected:
             if time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
                 return
