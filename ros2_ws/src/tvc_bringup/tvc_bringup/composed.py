@@ -34,7 +34,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 
-from tvc_model.params import ParameterError
+from tvc_runtime.runner import INVALID_PARAMETERS
 
 from .ament import share_directory
 from .graph import NodeSpec, simulation_graph
@@ -87,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             node_class(spec)
     except (ValueError, LookupError) as exc:
         print(f'composed: error: {exc}', file=sys.stderr)
-        return 2
+        return INVALID_PARAMETERS
 
     separate.start()      # first: the plant's start handshake waits for the recorder
     context = Context()
@@ -96,13 +96,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for spec in specs:
             nodes.append(make_node(spec, opts.namespace, context))
-    except (ValueError, ParameterError, ParameterException, OSError, SystemExit) as exc:
+    except (ValueError, ParameterException) as exc:      # tvc_model's ParameterError is a ValueError
         print(f'composed: invalid parameters of {spec.name}: {exc}', file=sys.stderr)
         for node in nodes:
             node.destroy_node()
         context.try_shutdown()
         separate.shutdown()
-        return 1
+        return INVALID_PARAMETERS
     plant = next(n for n, s in zip(nodes, specs) if s.executable == 'plant')
     executor = EXECUTORS[args.executor](context=context)
     for node in nodes:
@@ -114,7 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         while not stop.is_set() and not plant.finished and context.ok():
             executor.spin_once(timeout_sec=0.1)
         if plant.finished:
-            plant._publish_diagnostics()
+            plant.publish_diagnostics()
             end = time.monotonic() + DRAIN
             while time.monotonic() < end and context.ok():
                 executor.spin_once(timeout_sec=0.05)

@@ -161,7 +161,7 @@ class PlantNode(Node):
             self._start_timer = self.create_timer(0.05, self._try_start)
         else:
             self._tick_timer = self.create_timer(self.period, self._on_tick)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(1.0, self.publish_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f'plant: {self.mode}, joint {self.joint}, load {p["load"]}, fluid {p["fluid"]}, '
@@ -557,7 +557,8 @@ class PlantNode(Node):
         c = np.fromiter(times, float)
         return float(np.percentile(c, 50)), float(np.percentile(c, 99)), float(c.max())
 
-    def _publish_diagnostics(self) -> None:
+    def publish_diagnostics(self) -> None:
+        """Publish the run's counters and compute times on /diagnostics (about 1 Hz, and once at the end)."""
         p50, p99, cmax = self.compute_percentiles()
         cpu50, cpu99, _ = self.compute_percentiles(cpu=True)
         st = DiagnosticStatus()
@@ -595,7 +596,7 @@ def main(args=None) -> int:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
         if node.finished:
-            node._publish_diagnostics()
+            node.publish_diagnostics()
             end = time.monotonic() + 0.2       # let the last reliable messages go out
             while rclpy.ok() and time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)
