@@ -64,14 +64,20 @@ def test_launch_arguments_are_typed_and_validated():
     assert nodes['recorder'].arguments == ['-a', '-o', '/tmp/x']
     # the lock-step plant holds set 0 until the whole loop and the recorder are connected,
     # and the controller waits for each attitude's setpoint
-    assert nodes['plant'].parameters['start_subscribers'] == ['imu/lower/data_raw', 'attitude', 'valves/demand',
-                                                              'sim/ground_truth']
+    assert nodes['plant'].parameters['start_subscribers'] == ['imu/lower/data_raw', 'attitude', 'valves/demand']
+    # ... and the recorder subscribes every topic of the run (homokinetic: no encoders; estimator: imu/data)
+    assert nodes['plant'].parameters['start_node_subscriptions'] == [
+        f'recorder {t}' for t in ('imu/lower/data_raw', 'imu/upper/data_raw', 'actuators/state', 'sim/ground_truth',
+                                  'attitude', 'attitude/setpoint', 'valves/demand', 'valves/command', 'imu/data')]
     assert nodes['plant'].parameters['start_publishers'] == ['valves/command', 'attitude/setpoint']
     # recorder, estimator, trajectory (twice: its time source and its tick), controller, planner
     assert nodes['plant'].parameters['start_clock_subscribers'] == 6
     assert nodes['controller'].parameters['await_setpoint'] is True
     assert '-p' in (args := nodes['plant'].ros_arguments('tvc'))
-    assert 'start_subscribers:=[imu/lower/data_raw, attitude, valves/demand, sim/ground_truth]' in args
+    assert 'start_subscribers:=[imu/lower/data_raw, attitude, valves/demand]' in args
+    assert 'start_node_subscriptions:=[recorder imu/lower/data_raw, recorder imu/upper/data_raw, ' \
+           'recorder actuators/state, recorder sim/ground_truth, recorder attitude, recorder attitude/setpoint, ' \
+           'recorder valves/demand, recorder valves/command, recorder imu/data]' in args
     rt = by_name(simulation_graph(parse_launch_arguments(['mode:=realtime', 'joint:=gimbaled', 'attitude_source:=encoders']),
                                   fake_share))
     assert 'start_subscribers' not in rt['plant'].parameters and 'await_setpoint' not in rt['controller'].parameters

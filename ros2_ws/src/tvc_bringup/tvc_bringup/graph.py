@@ -140,6 +140,16 @@ def control_nodes(opts: GraphOptions, share: callable) -> list[NodeSpec]:
     return nodes
 
 
+def recorded_topics(opts: GraphOptions) -> list[str]:
+    """The topics the simulation graph publishes under its namespace (what its bag must hold from the start)."""
+    sensors = ['imu/lower/data_raw', 'imu/upper/data_raw', 'actuators/state', 'sim/ground_truth']
+    if opts.joint == 'gimbaled':
+        sensors.append('gimbal/joint_states')
+    estimates = ['attitude/estimate', 'imu/estimate'] if opts.shadow_estimator else []
+    filtered = ['imu/data'] if opts.attitude_source == 'estimator' else []
+    return sensors + ['attitude', 'attitude/setpoint', 'valves/demand', 'valves/command'] + filtered + estimates
+
+
 def recorder_node(opts: GraphOptions) -> list[NodeSpec]:
     if not opts.record:
         return []
@@ -166,8 +176,10 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         # set 0 waits for the whole loop, so that a run does not depend on process start-up order:
         # the attitude source, controller and planner listening, the trajectory and planner talking,
         # and the recorder (which subscribes the ground truth with the plant's topics)
-        plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude',
-                                                 'valves/demand'] + (['sim/ground_truth'] if opts.record else [])
+        plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude', 'valves/demand']
+        if opts.record:
+            # the bag holds every topic of the run from set 0 on
+            plant.parameters['start_node_subscriptions'] = [f'recorder {t}' for t in recorded_topics(opts)]
         plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
         # every sim-time node's time source subscribes /clock, and the trajectory ticks on its own
         # subscription too: none may miss the /clock of set 0

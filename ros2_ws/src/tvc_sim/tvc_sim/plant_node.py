@@ -199,6 +199,9 @@ class PlantNode(Node):
             ('start_publishers', ['valves/command'], desc('lockstep: topics that must each have a '
                                                           'publisher before set 0 (e.g. attitude/setpoint '
                                                           'for the trajectory)')),
+            ('start_node_subscriptions', [''], desc('lockstep: "node topic" pairs: that node (in this '
+                                                    'namespace) must subscribe that topic before set 0 '
+                                                    '(e.g. "recorder attitude": the bag has it from the start)')),
             ('start_clock_subscribers', 0, desc('lockstep: /clock subscribers (the sim-time nodes) there '
                                                 'must be before set 0, so that none misses its /clock',
                                                 ir=(0, 1000))),
@@ -254,8 +257,9 @@ class PlantNode(Node):
         """Lockstep: begin once the loop is connected (or start_timeout passed).
 
         Connected: each of ``start_publishers`` (default ``valves/command``) has a publisher,
-        each of ``start_subscribers`` (default: any sensor topic) a subscriber and ``/clock`` at
-        least ``start_clock_subscribers`` subscribers, so that set 0 is not published into the void.
+        each of ``start_subscribers`` (default: any sensor topic) a subscriber, ``/clock`` at
+        least ``start_clock_subscribers`` subscribers and each ``start_node_subscriptions`` node
+        its topic, so that set 0 is not published into the void.
         """
         sensor_topics = [*(f'imu/{n}/data_raw' for n in IMU_NAMES), 'gimbal/joint_states',
                          'actuators/state', 'sim/ground_truth']
@@ -264,7 +268,8 @@ class PlantNode(Node):
                      else any(self.count_subscribers(t) > 0 for t in sensor_topics))
         talking = all(self.count_publishers(t) > 0 for t in self.get_parameter('start_publishers').value if t)
         clocked = self.count_subscribers('/clock') >= self.get_parameter('start_clock_subscribers').value
-        connected = talking and listening and clocked
+        connected = talking and listening and clocked and all(
+            self._subscribes(*pair.split()) for pair in self.get_parameter('start_node_subscriptions').value if pair)
         if not connected:
             if time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
                 return
@@ -276,6 +281,12 @@ class PlantNode(Node):
         self._publish_set(self.t_ns(0))
         self._await_command()
         self._reoffer_timer = self.create_timer(REOFFER_PERIOD, self._reoffer)
+
+    def _subscribes(self, node: str, topic: str) -> bool:
+        """Whether ``node`` of this namespace subscribes ``topic`` (relative names resolved here)."""
+        name = self.resolve_topic_name(topic)
+        return any(i.node_name == node and i.node_namespace == self.get_namespace()
+                   for i in self.get_subscriptions_info_by_topic(name))
 
     def _starting(self) -> bool:
         """Lockstep: set 0 not answered yet and ``start_timeout`` not over."""
