@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 5000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2549
+  message_count: 2562
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 0
+    message_count: 13
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
@@ -333,6 +333,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 5000000000
-    message_count: 2549
+    message_count: 2562
   custom_data: null
   ros_distro: jazzy

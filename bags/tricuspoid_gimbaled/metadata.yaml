@@ -126,6 +126,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_152b7d3cfcd9c2feee849659b8a7ccf93ddfcc0d90ca14676650309ad1073b79
     message_count: 401
   - topic_metadata:
+      name: /tvc/valves/demand
+      type: tvc_interfaces/msg/ValveDemand
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_7c560099c315f50553e3a293deb6b010f9ea653555a1892fb2ab9a341013a267
+    message_count: 401
+  - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
       serialization_format: cdr
@@ -300,28 +322,6 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_2b45735a777cc227bb10fb13d319241f20f4ea83fff8373a3ac827e9d36c687c
-    message_count: 401
-  - topic_metadata:
-      name: /tvc/valves/demand
-      type: tvc_interfaces/msg/ValveDemand
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_7c560099c315f50553e3a293deb6b010f9ea653555a1892fb2ab9a341013a267
     message_count: 401
   compression_format: ''
   compression_mode: ''

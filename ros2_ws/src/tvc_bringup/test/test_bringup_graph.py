@@ -78,6 +78,9 @@ def test_launch_arguments_are_typed_and_validated():
     assert 'start_node_subscriptions:=[recorder imu/lower/data_raw, recorder imu/upper/data_raw, ' \
            'recorder actuators/state, recorder sim/ground_truth, recorder attitude, recorder attitude/setpoint, ' \
            'recorder valves/demand, recorder valves/command, recorder imu/data]' in args
+    shadow = by_name(simulation_graph(parse_launch_arguments(
+        ['joint:=gimbaled', 'attitude_source:=encoders', 'shadow_estimator:=true']), fake_share))
+    assert shadow['plant'].parameters['start_node_subscriptions'] == ['estimator imu/lower/data_raw']
     rt = by_name(simulation_graph(parse_launch_arguments(['mode:=realtime', 'joint:=gimbaled', 'attitude_source:=encoders']),
                                   fake_share))
     assert 'start_subscribers' not in rt['plant'].parameters and 'await_setpoint' not in rt['controller'].parameters

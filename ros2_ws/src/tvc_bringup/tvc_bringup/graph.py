@@ -177,9 +177,10 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         # the attitude source, controller and planner listening, the trajectory and planner talking,
         # and the recorder (which subscribes the ground truth with the plant's topics)
         plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude', 'valves/demand']
-        if opts.record:
-            # the bag holds every topic of the run from set 0 on
-            plant.parameters['start_node_subscriptions'] = [f'recorder {t}' for t in recorded_topics(opts)]
+        # the shadow estimator (outside the loop) estimates from set 0 on; the bag holds every topic from set 0 on
+        plant.parameters['start_node_subscriptions'] = \
+            ([f'estimator {SOURCE_INPUT["estimator"]}'] if opts.shadow_estimator else []) + \
+            ([f'recorder {t}' for t in recorded_topics(opts)] if opts.record else [])
         plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
         # every sim-time node's time source subscribes /clock, and the trajectory ticks on its own
         # subscription too: none may miss the /clock of set 0
