@@ -178,9 +178,10 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         # and the recorder (which subscribes the ground truth with the plant's topics)
         plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude', 'valves/demand']
         # the shadow estimator (outside the loop) estimates from set 0 on; the bag holds every topic from set 0 on
-        plant.parameters['start_node_subscriptions'] = \
-            ([f'estimator {SOURCE_INPUT["estimator"]}'] if opts.shadow_estimator else []) + \
+        waits = ([f'estimator {SOURCE_INPUT["estimator"]}'] if opts.shadow_estimator else []) + \
             ([f'recorder {t}' for t in recorded_topics(opts)] if opts.record else [])
+        if waits:      # (an empty list would reach the plant as a parameter of no type)
+            plant.parameters['start_node_subscriptions'] = waits
         plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
         # every sim-time node's time source subscribes /clock, and the trajectory ticks on its own
         # subscription too: none may miss the /clock of set 0

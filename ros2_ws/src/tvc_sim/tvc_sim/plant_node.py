@@ -54,6 +54,7 @@ from tvc_sim.sensors import IMU_NAMES, SensorModel
 from tvc_sim.spool_schedule import SpoolSchedule
 
 MODES = ('lockstep', 'realtime')
+LIST_PARAMETERS = ('start_subscribers', 'start_publishers', 'start_node_subscriptions')   # [] is valid
 REOFFER_PERIOD = 0.5    # wall s between offers of set 0 at the lock-step start
 JOINT_NAMES = ['gimbal_alpha_joint', 'gimbal_beta_joint']
 IMU_FRAMES = {'lower': 'imu_lower_link', 'upper': 'imu_upper_link'}
@@ -92,7 +93,12 @@ class PlantNode(Node):
     def __init__(self, plant_factory=None, **kwargs):
         super().__init__('plant', **kwargs)
         self._declare_parameters()
-        p = {name: self.get_parameter(name).value for name in self._param_names}
+        # `-p name:=[]` leaves a parameter without a value: an empty list for the topic lists, an error otherwise
+        unset = [n for n in self._param_names if self.get_parameter_or(n, None).type_ == Parameter.Type.NOT_SET
+                 and n not in LIST_PARAMETERS]
+        if unset:
+            raise ValueError(f'{unset[0]}: no value given')
+        p = {name: self.get_parameter_or(name, None).value for name in self._param_names}
         try:
             self.platform = load_platform(p['platform_file'] or None)
         except ParameterError as exc:
@@ -109,6 +115,9 @@ class PlantNode(Node):
                            if self.duration > 0.0 else None)
         if self.mode == 'lockstep' and self.get_parameter('use_sim_time').value:
             raise ValueError('use_sim_time must be false in lockstep mode: the plant is the clock source')
+        for pair in self._names('start_node_subscriptions'):
+            if len(pair.split()) != 2:
+                raise ValueError(f'start_node_subscriptions: {pair!r} is not "node topic"')
 
         self.kinematics = PlatformKinematics(self.platform, self.joint)
         q0 = self.kinematics.joint.from_theta_phi(p['initial_theta'], p['initial_phi'])
@@ -263,13 +272,13 @@ class PlantNode(Node):
         """
         sensor_topics = [*(f'imu/{n}/data_raw' for n in IMU_NAMES), 'gimbal/joint_states',
                          'actuators/state', 'sim/ground_truth']
-        required = [t for t in self.get_parameter('start_subscribers').value if t]
+        required = self._names('start_subscribers')
         listening = (all(self.count_subscribers(t) > 0 for t in required) if required
                      else any(self.count_subscribers(t) > 0 for t in sensor_topics))
-        talking = all(self.count_publishers(t) > 0 for t in self.get_parameter('start_publishers').value if t)
+        talking = all(self.count_publishers(t) > 0 for t in self._names('start_publishers'))
         clocked = self.count_subscribers('/clock') >= self.get_parameter('start_clock_subscribers').value
         connected = talking and listening and clocked and all(
-            self._subscribes(*pair.split()) for pair in self.get_parameter('start_node_subscriptions').value if pair)
+            self._subscribes(*pair.split()) for pair in self._names('start_node_subscriptions'))
         if not connected:
             if time.monotonic() - self._start_wall < self.get_parameter('start_timeout').value:
                 return
@@ -281,6 +290,10 @@ class PlantNode(Node):
         self._publish_set(self.t_ns(0))
         self._await_command()
         self._reoffer_timer = self.create_timer(REOFFER_PERIOD, self._reoffer)
+
+    def _names(self, parameter: str) -> list[str]:
+        """A string-list parameter's non-empty entries (``-p name:=[]`` leaves it without a value)."""
+        return [t for t in (self.get_parameter_or(parameter, None).value or []) if t]
 
     def _subscribes(self, node: str, topic: str) -> bool:
         """Whether ``node`` of this namespace subscribes ``topic`` (relative names resolved here)."""
