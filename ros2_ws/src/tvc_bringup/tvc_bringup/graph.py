@@ -172,10 +172,11 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
                      {'joint': opts.joint, 'load': opts.load, 'fluid': opts.fluid, 'seed': opts.seed,
                       'mode': opts.mode, 'duration': float(opts.duration)},
                      _config(opts, 'tvc_sim', 'plant', share), required=opts.duration > 0)
+    # The recorder starts first so that it has discovered the topics before step 0.
+    others = recorder_node(opts) + control_nodes(opts, share)
     if opts.mode == 'lockstep':
         # set 0 waits for the whole loop, so that a run does not depend on process start-up order:
-        # the attitude source, controller and planner listening, the trajectory and planner talking,
-        # and the recorder (which subscribes the ground truth with the plant's topics)
+        # the attitude source, controller and planner listening, the trajectory and planner talking
         plant.parameters['start_subscribers'] = [SOURCE_INPUT[opts.attitude_source], 'attitude', 'valves/demand']
         # the shadow estimator (outside the loop) estimates from set 0 on; the bag holds every topic from set 0 on
         waits = ([f'estimator {SOURCE_INPUT["estimator"]}'] if opts.shadow_estimator else []) + \
@@ -185,11 +186,9 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
         # every sim-time node's time source subscribes /clock, and the trajectory ticks on its own
         # subscription too: none may miss the /clock of set 0
-        others = recorder_node(opts) + control_nodes(opts, share)
         plant.parameters['start_clock_subscribers'] = sum(bool(n.parameters.get('use_sim_time')) for n in others) + \
             sum(n.executable == 'trajectory' for n in others)
-    # The recorder starts first so that it has discovered the topics before step 0.
-    nodes = recorder_node(opts) + control_nodes(opts, share) + [plant]
+    nodes = others + [plant]
     return _apply_overrides(nodes, opts)
 
 
