@@ -27,77 +27,64 @@ def _stamp(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+class ClockRig:
+    """A sim-time trajectory node (circle) and a probe that drives /clock and collects the setpoints."""
+
+    def __init__(self, node_factory, executor, **params):
+        overrides = {'use_sim_time': True, 'trajectory': 'circle', **params}
+        self.node = node_factory(TrajectoryNode, parameter_overrides=[
+            Parameter(k, value=v) for k, v in overrides.items()])
+        self.executor = executor
+        probe = node_factory('probe')
+        self.got = []
+        probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self.got.append, 10)
+        self.clock = probe.create_publisher(Clock, '/clock', 10)
+        assert spin_until(executor, lambda: self.clock.get_subscription_count() > 0
+                          and self.node.count_publishers('attitude/setpoint') > 0
+                          and self.node.count_subscribers('attitude/setpoint') > 0)
+
+    def tick(self, t: float) -> None:
+        """Publish /clock = ``t`` s and wait for the setpoint it gives."""
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
+        n = len(self.got)
+        self.clock.publish(msg)
+        assert spin_until(self.executor, lambda: len(self.got) > n, timeout=3.0), f'no setpoint after /clock {t}'
+
+
 def test_start_time_anchors_the_rest(node_factory, executor):
     # The lock-step graph sets start_time 0: a first clock reading at 1.2 s is already
     # 1.2 s into the rest, whatever the node missed.
-    node = node_factory(TrajectoryNode, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
-        Parameter('start_time', value=0.0), Parameter('rest_duration', value=2.0),
-        Parameter('lookahead_periods', value=0)])
-    probe = node_factory('probe')
-    got = []
-    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
-    clock = probe.create_publisher(Clock, '/clock', 10)
-    assert spin_until(executor, lambda: clock.get_subscription_count() > 0
-                      and node.count_subscribers('attitude/setpoint') > 0)
+    rig = ClockRig(node_factory, executor, start_time=0.0, rest_duration=2.0, lookahead_periods=0)
     ref = Trajectory(TrajectorySpec(kind='circle', amplitude=math.radians(10.0), rest_duration=2.0), H)
     for t in (1.2, 1.98, 2.5):
-        msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
-        n = len(got)
-        clock.publish(msg)
-        assert spin_until(executor, lambda: len(got) > n, timeout=3.0)
-        assert got[-1].theta == pytest.approx(ref(t).theta) and got[-1].phi == pytest.approx(ref(t).phi)
-    assert got[0].theta == 0.0 and got[-1].theta == pytest.approx(math.radians(10.0))
+        rig.tick(t)
+        assert rig.got[-1].theta == pytest.approx(ref(t).theta) and rig.got[-1].phi == pytest.approx(ref(t).phi)
+    assert rig.got[0].theta == 0.0 and rig.got[-1].theta == pytest.approx(math.radians(10.0))
 
 
 def test_one_setpoint_per_clock_tick_a_period_ahead(node_factory, executor):
     # Lock-step: every /clock tick gives the setpoint of the next period, stamped with it.
-    node = node_factory(TrajectoryNode, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
-        Parameter('start_time', value=0.0), Parameter('rest_duration', value=0.0)])
-    probe = node_factory('probe')
-    got = []
-    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
-    clock = probe.create_publisher(Clock, '/clock', 10)
-    assert spin_until(executor, lambda: clock.get_subscription_count() > 0
-                      and node.count_subscribers('attitude/setpoint') > 0)
+    rig = ClockRig(node_factory, executor, start_time=0.0, rest_duration=0.0)
     ref = Trajectory(TrajectorySpec(kind='circle', amplitude=math.radians(10.0), rest_duration=0.0), H)
     ticks = [0.02 * k for k in range(1, 41)]
     for t in ticks:
-        msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
-        n = len(got)
-        clock.publish(msg)
-        assert spin_until(executor, lambda: len(got) > n, timeout=3.0)
-    stamps = [round(_stamp(m), 6) for m in got]
+        rig.tick(t)
+    stamps = [round(_stamp(m), 6) for m in rig.got]
     assert stamps == [round(t + PERIOD, 6) for t in ticks]
-    for m, s in zip(got, stamps):
+    for m, s in zip(rig.got, stamps):
         assert m.phi == pytest.approx(ref(s).phi)
 
 
 def test_sim_time_rest_then_circle(node_factory, executor):
-    node = node_factory(TrajectoryNode, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('trajectory', value='circle'),
-        Parameter('rest_duration', value=2.0), Parameter('amplitude', value=math.radians(10.0)),
-        Parameter('lookahead_periods', value=0)])
-    probe = node_factory('probe')
-    got = []
-    probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
-    clock = probe.create_publisher(Clock, '/clock', 10)
-    assert spin_until(executor, lambda: clock.get_subscription_count() > 0
-                      and node.count_publishers('attitude/setpoint') > 0
-                      and node.count_subscribers('attitude/setpoint') > 0)
+    rig = ClockRig(node_factory, executor, rest_duration=2.0, amplitude=math.radians(10.0), lookahead_periods=0)
     start = 100.0                                  # sim time does not start at 0: t0 is the first reading
     published = []
     for k in range(1, 176):                        # 3.5 s of sim time, one DAQ period per step
         t = start + k * PERIOD
-        msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = int(t), int(round((t - int(t)) * 1e9))
-        clock.publish(msg)
+        rig.tick(t)
         published.append(round(t, 6))
-        n = len(got)
-        assert spin_until(executor, lambda: len(got) > n, timeout=3.0), f'no setpoint after /clock {t}'
+    got = rig.got
     stamps = [round(_stamp(m), 6) for m in got]
     assert set(stamps) <= set(published)           # stamped with the (sim) node clock
     t0 = stamps[0]
