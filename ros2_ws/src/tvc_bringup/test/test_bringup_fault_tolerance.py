@@ -107,8 +107,32 @@ class Observer:
         return [v for k, v in sorted(self.spool.items())
                 if start_ns <= k <= end_ns and max(abs(v[0]), abs(v[1])) > AT_NULL]
 
+    def report_after(self, start_ns: int) -> str:
+        """What the observer saw after ``start_ns``: demands by status, commands, sets, missed sets."""
+        statuses = [s for k, s in self.demands.items() if k > start_ns]
+        commands = [c for k, c in self.commands.items() if k > start_ns]
+        sets = [k for k in self.spool if k > start_ns]
+        return (f'after {start_ns * 1e-9:.2f} s: {len(sets)} sets, demands by status '
+                f'{ {s: statuses.count(s) for s in sorted(set(statuses))} }, {len(commands)} commands '
+                f'({sum(c.null for c in commands)} null), plant reported missed sets '
+                f'{[k for k in self.missed_steps if k * PERIOD_NS > start_ns][:5]}...')
+
     def moving_after(self, start_ns: int) -> bool:
         return any(max(abs(v[0]), abs(v[1])) > AT_NULL for k, v in self.spool.items() if k > start_ns)
+
+
+@pytest.fixture(autouse=True)
+def udp_transport(monkeypatch):
+    """Every participant of these tests (the graph's and the observer's) on Fast DDS's UDPv4 only.
+
+    Fast DDS 2.14's shared-memory transport does not reliably survive a SIGKILLed peer: survivors
+    or the restarted node can stay deaf (eProsima/Fast-DDS#5469 and #5053, both open).  One CI run
+    saw a restarted planner publish ~85 commands that the plant never applied; 130 local kill and
+    restart cycles on shared memory did not reproduce it.  What these tests check is the nodes'
+    fail-safe and resumption, so they run on the transport that survives kills; one hop costs the
+    same on it (``bench_bringup_hop``: p50 0.24 vs 0.22 ms).  README: "Fault tolerance".
+    """
+    monkeypatch.setenv('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
 
 
 @pytest.fixture
@@ -127,7 +151,11 @@ def graph_factory(ros_domain):
     yield make
     for g in graphs:
         g.shutdown()
-    print('\n'.join(lines[-80:]))      # shown when the test fails
+    # shown when the test fails: each node's last lines (the plant's repeated warning would hide the rest)
+    by_node: dict[str, list[str]] = {}
+    for line in lines:
+        by_node.setdefault(line.split(']', 1)[0], []).append(line)
+    print('\n'.join(line for node_lines in by_node.values() for line in node_lines[-15:]))
 
 
 def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_ns: int) -> dict:
@@ -171,7 +199,8 @@ def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_
         live = [k for k, c in obs.commands.items() if k > restarted_at and not c.null]
         return bool(ok) and bool(live) and obs.moving_after(restarted_at)
 
-    assert spin_until(executor, resumed, timeout=WALL), f'control did not resume after restarting {name}'
+    assert spin_until(executor, resumed, timeout=WALL), \
+        f'control did not resume after restarting {name}: {obs.report_after(restarted_at)}'
     # the first set whose spools left the null: control is back (the plant applied a command)
     recovered = min(k for k, v in obs.spool.items()
                     if k >= first_missed + 2 * PERIOD_NS and max(abs(v[0]), abs(v[1])) > AT_NULL)
