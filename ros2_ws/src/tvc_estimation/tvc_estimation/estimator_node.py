@@ -113,8 +113,9 @@ class EstimatorNode(Node):
                 f'duplicate {c.duplicate} so far)', throttle_duration_sec=5.0)
             return
         self._log_calibration()
-        self.attitude_pub.publish(attitude_message(est, msg.header.stamp, self.fixed_frame, self.source))
-        self.imu_pub.publish(imu_message(est, msg))
+        attitude = attitude_message(est, msg.header.stamp, self.fixed_frame, self.source)
+        self.attitude_pub.publish(attitude)
+        self.imu_pub.publish(imu_message(est, msg, attitude.orientation))
 
     def _log_calibration(self) -> None:
         e = self.estimator

@@ -40,11 +40,14 @@ def attitude_message(est: Estimate, stamp, frame_id: str, source: int) -> Attitu
     return msg
 
 
-def imu_message(est: Estimate, raw: Imu) -> Imu:
-    """``imu/data``: the raw message with the orientation filled and the biases removed."""
+def imu_message(est: Estimate, raw: Imu, orientation: Quaternion) -> Imu:
+    """``imu/data``: the raw message with the biases removed and ``orientation`` filled.
+
+    ``orientation`` is the estimate's (:func:`quaternion`; its attitude message has it already).
+    """
     msg = Imu()
     msg.header = raw.header
-    msg.orientation = quaternion(est.rotation)
+    msg.orientation = orientation
     msg.orientation_covariance = [0.0] * 9           # all zeros: "covariance unknown" (sensor_msgs/Imu)
     msg.angular_velocity = vector3(est.angular_velocity)
     msg.angular_velocity_covariance = raw.angular_velocity_covariance

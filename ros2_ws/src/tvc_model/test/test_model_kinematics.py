@@ -159,6 +159,15 @@ def test_imu_specific_force(joint):
     t0 = k.joint.rotation(q0)
     f, _ = k.imu(q0, qd, qdd, height)
     np.testing.assert_allclose(f, t0.T @ (a_f - PLATFORM.geometry.gravity), atol=1e-5)
+    # several IMUs in one call: one row per height, each the single-height reading
+    heights = np.array([0.0, 0.192, height])
+    rows, w = k.imu(q0, qd, qdd, heights)
+    assert rows.shape == (3, 3)
+    for row, hh in zip(rows, heights):
+        f1, w1 = k.imu(q0, qd, qdd, float(hh))
+        np.testing.assert_array_equal(row, f1)
+        np.testing.assert_array_equal(w, w1)
+    np.testing.assert_allclose(rows[2], f)
 
 
 def test_gimbal_from_theta_phi_inverse():

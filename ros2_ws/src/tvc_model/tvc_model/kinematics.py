@@ -233,23 +233,30 @@ class PlatformKinematics:
                 + self.joint.angular_velocity_jacobian_rate(q, qd) @ qd)
 
     def imu(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-            height: float) -> tuple[np.ndarray, np.ndarray]:
-        """Ideal IMU on the table axis at ``height`` above O.
+            height) -> tuple[np.ndarray, np.ndarray]:
+        """Ideal IMU(s) on the table axis at ``height`` above O.
 
         Specific force ``S s = S a - S g`` (eq. 5.1) with the point's
         acceleration ``w_dot x r + w x (w x r)`` (tangential and centripetal,
-        O fixed), all in S.
+        O fixed), all in S.  For ``r = h z`` both terms are linear in h, so
+        several IMUs cost one evaluation of the joint's kinematics.
+
+        Parameters
+        ----------
+        height : float or array_like, shape (n,)
+            Height(s) of the IMU(s) above O along the table axis, m.
 
         Returns
         -------
-        specific_force : ndarray, shape (3,)
-            m/s^2, in S.
+        specific_force : ndarray, shape (3,) or (n, 3)
+            m/s^2, in S (one row per height).
         angular_rate : ndarray, shape (3,)
-            rad/s, in S.
+            rad/s, in S (the same at every point of the table).
         """
         t = self.joint.rotation(q)
         w = self.angular_velocity(q, qd)
         wd = self.angular_acceleration(q, qd, qdd)
-        r = np.array([0.0, 0.0, height])
-        accel = np.cross(wd, r) + np.cross(w, np.cross(w, r))
+        k = skew(w)                               # w~ r = w x r (eq. 3.12)
+        per_metre = skew(wd)[:, 2] + (k @ k)[:, 2]    # (w_dot~ + w~ w~) z: acceleration per metre of h
+        accel = np.multiply.outer(np.asarray(height, dtype=float), per_metre)
         return accel - t.T @ self.platform.geometry.gravity, w

@@ -184,8 +184,7 @@ class SensorScaling:
         pa, pb = np.asarray(pressure_a, float), np.asarray(pressure_b, float)
         p = {'ha1_a': pa[0], 'ha1_b': pb[0], 'ha2_a': pa[1], 'ha2_b': pb[1],
              'supply': supply_pressure}
-        for name, ch in ADC_CHANNELS.items():
-            codes[ch] = self.pressure.to_counts(p[name])
+        codes[list(ADC_CHANNELS.values())] = self.pressure.to_counts([p[name] for name in ADC_CHANNELS])
         return codes
 
     def adc_to_pressures(self, codes) -> tuple[np.ndarray, np.ndarray, float]:

@@ -148,10 +148,10 @@ class SensorModel:
         """
         sc = self.scaling
         imu = {}
+        forces, rate = self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
         for i, name in enumerate(IMU_NAMES):
-            f, w = self.ideal_imu(state, i)
-            f = f + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
-            w = w + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
+            f = forces[i] + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
+            w = rate + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
             ac, gc = sc.accel.to_counts(f), sc.gyro.to_counts(w)
             imu[name] = ImuReading(ac, gc, sc.accel.to_si(ac), sc.gyro.to_si(gc))
         enc = sc.encoder.to_counts(np.array([state.alpha, state.beta], dtype=float))
