@@ -1,6 +1,7 @@
 """Node-level tests of ``tvc_control controller`` under sim time: publish inputs, assert the demand."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ from tvc_model.hydraulics import ValveHydraulics
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_model.rotations import gimbal_angles_from_axis, table_axis
-from tvc_testing.fixtures import spin_until
+from tvc_testing.fixtures import spin_for, spin_until
 
 PLATFORM = load_platform()
 PERIOD = PLATFORM.daq.period
@@ -275,6 +276,35 @@ def test_lock_step_wait_expires_on_a_dead_trajectory(node_factory, executor):
     rig.tick(2.06)
     d = rig.send_attitude(2.06, 0.0, 0.0)                # not held again: no setpoint since the expiry
     assert d.status == ValveDemand.STATUS_STALE_SETPOINT and rig.node.counts['setpoint_waits_expired'] == 1
+
+
+def test_lock_step_re_offered_attitude_restarts_the_wait(node_factory, executor):
+    # Set 0's setpoint lost (the trajectory and the controller not matched yet): the plant re-offers
+    # set 0, and the repeat restarts the wait instead of ending it, so the setpoint the re-offer
+    # brings is still used, and the next attitude waits for its own setpoint again.
+    wait = 1.0
+    rig = Rig(node_factory, executor, controller='p', await_setpoint=True, setpoint_wait=wait)
+    rig.tick(0.0)
+    n = len(rig.demands)
+    first = Attitude(theta=0.0, phi=0.0, alpha=0.0, beta=0.0, status=Attitude.STATUS_CALIBRATED)
+    start = time.monotonic()
+    rig.attitude.publish(first)
+    assert spin_until(executor, lambda: rig.node._gate.held is not None, timeout=3.0)
+    spin_for(executor, 0.6 * wait)
+    rig.attitude.publish(first)                         # the re-offer, before the wait ends
+    spin_for(executor, 0.6 * wait)                      # past the first wait, within the restarted one
+    assert len(rig.demands) == n and rig.node._gate.held is not None, \
+        f'{len(rig.demands) - n} demands {time.monotonic() - start:.2f} s after the hold'
+    rig.setpoint.publish(_stamped_setpoint(0.02, 1.0 * DEG))
+    assert spin_until(executor, lambda: len(rig.demands) > n, timeout=3.0)
+    assert rig.node.counts['setpoint_waits_expired'] == 0
+    assert [_seconds(d.header.stamp) for d in rig.demands[n:]] == [0.0]    # one answer for set 0
+    rig.tick(0.02)
+    n = len(rig.demands)
+    later = Attitude(theta=0.0, phi=0.0, alpha=0.0, beta=0.0, status=Attitude.STATUS_CALIBRATED)
+    _time(later.header.stamp, 0.04)
+    rig.attitude.publish(later)
+    assert spin_until(executor, lambda: rig.node._gate.held is not None, timeout=3.0)   # held again
 
 
 def _stamped_setpoint(t, theta, phi=0.0):

@@ -112,6 +112,17 @@ def test_no_hold_without_await_or_after_an_expired_wait():
     assert gate.hold(_attitude(t + 3 * T))
 
 
+def test_a_repeat_of_the_held_attitude_is_recognised():
+    t = 100.0
+    gate = _gate(await_setpoint=True)
+    assert not gate.holds(_attitude(t))                  # nothing held
+    assert gate.hold(_attitude(t))
+    assert gate.holds(_attitude(t))                      # the plant's re-offer of the same set
+    assert not gate.holds(_attitude(t + T))              # a newer attitude
+    moved = _stamped(Attitude(theta=0.01, phi=0.0, status=Attitude.STATUS_CALIBRATED), t)
+    assert not gate.holds(moved)                         # same stamp, other angles
+
+
 def test_a_rejected_setpoint_releases_the_held_attitude_as_a_null_demand():
     t = 100.0
     gate = _gate(await_setpoint=True)

@@ -160,6 +160,9 @@ class ControllerNode(Node):
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
         if not all(math.isfinite(v) for v in values):
             self.counts['rejected_attitude'] += 1
+        if self._gate.holds(msg):            # set 0 re-offered: its setpoint comes again, wait anew
+            self._wait_timer.reset()
+            return
         if self._gate.held is not None:      # a newer attitude: act on the held one with what is there
             self._release(timed_out=True)
         if self._gate.hold(msg):

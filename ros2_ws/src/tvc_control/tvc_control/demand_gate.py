@@ -16,7 +16,11 @@ setpoint stamped at or after it arrives, or until the node's wall-clock wait
 expires (:meth:`DemandGate.release`; a dead trajectory then nulls through the
 setpoint staleness, and later attitudes are not held until a setpoint arrives
 again).  The first attitude waits too, so that even the first steps of a run
-do not depend on which node started first.
+do not depend on which node started first.  A repeat of the held attitude (the
+plant re-offering set 0: the setpoint for it was lost while the trajectory and
+the controller were still discovering each other) does not end the wait, the
+node starts it again (:meth:`DemandGate.holds`): the re-offer makes the
+trajectory publish that setpoint again.
 
 Null demand (output 0: the valves at their null, the actuators hold) when
 an input is non-finite, no setpoint applies yet, the attitude is older than
@@ -53,6 +57,11 @@ SETPOINT_BUFFER = 16       # setpoints kept: the trajectory runs at most a few p
 def stamp_seconds(header) -> float:
     """A ``std_msgs/Header``'s stamp, s."""
     return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def _key(msg) -> tuple:
+    """What makes an attitude a repeat of another: (stamp s, (theta, phi, alpha, beta), status)."""
+    return stamp_seconds(msg.header), (msg.theta, msg.phi, msg.alpha, msg.beta), msg.status
 
 
 @dataclass
@@ -145,6 +154,10 @@ class DemandGate:
         self.held = msg
         return True
 
+    def holds(self, msg) -> bool:
+        """Whether ``msg`` repeats the held attitude (the lock-step plant's re-offer of set 0)."""
+        return self.held is not None and _key(msg) == _key(self.held)
+
     def held_ready(self) -> bool:
         """Whether the held attitude's setpoint has arrived (or a setpoint was rejected)."""
         if self.held is None:
@@ -173,12 +186,11 @@ class DemandGate:
 
     def on_attitude(self, msg, now: float | None) -> Demand:
         """The demand for one attitude; ``now`` is the node clock, s (None before any clock)."""
-        stamp = stamp_seconds(msg.header)
-        values = (msg.theta, msg.phi, msg.alpha, msg.beta)
-        key = (stamp, values, msg.status)
+        key = _key(msg)
         if self._answered is not None and self._answered[0] == key:
             self.repeats += 1
             return self._answered[1]
+        stamp, values, _ = key
         d = self._demand(msg, stamp, values, now)
         self._answered = (key, d)
         return d
