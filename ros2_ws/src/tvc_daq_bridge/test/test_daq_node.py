@@ -14,11 +14,12 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from tvc_interfaces.msg import ActuatorState, ValveCommand
 from tvc_model.params import load_platform
 from tvc_model.stepper import StepperPlanner
-from tvc_testing.fixtures import ros_env, spin_until
+from tvc_testing.fixtures import ros_env, spin_for, spin_until
 
 from tvc_daq_bridge import protocol as p
 from tvc_daq_bridge.emulator import DaqEmulator
@@ -314,5 +315,49 @@ def test_stamps_continue_across_the_daq_clock_wrap(tmp_path, node_factory, execu
         assert np.all(np.diff(stamps) > 0)
         assert np.all(np.abs(np.diff(stamps) - 20e6) < 15e6)  # no jump of 71.6 min at the wrap
         assert bridge.clock.resets == 0
+    finally:
+        emu.stop()
+
+
+def test_stamps_follow_a_step_of_the_node_clock(tmp_path, node_factory, executor):
+    # NTP may step the system time under a running bridge.  Here the node clock is a /clock that
+    # steps 0.5 s forward: the stamps must follow it at once, and a command answering a fresh sample
+    # must not look 0.5 s old (mapped on the node clock, the offset could rise by drift_ppm only).
+    link = str(tmp_path / 'daq')
+    emu = DaqEmulator(PLATFORM, link=link, seed=5)
+    emu.start()
+    bridge = node_factory(SerialBridgeNode, parameter_overrides=[
+        Parameter('port', value=link), Parameter('use_sim_time', value=True)])
+    probe = node_factory('probe')
+    got = []
+    probe.create_subscription(Imu, 'imu/lower/data_raw', got.append, qos_profile_sensor_data)
+    cmd_pub = probe.create_publisher(ValveCommand, 'valves/command', RELIABLE)
+    clock_pub = probe.create_publisher(Clock, '/clock', RELIABLE)
+    step = [0]
+    base = 1_000_000_000_000 - time.monotonic_ns()
+
+    def tick():
+        clock_pub.publish(Clock(clock=Time(nanoseconds=time.monotonic_ns() + base + step[0]).to_msg()))
+    probe.create_timer(0.002, tick)
+
+    def age_of_last_sample() -> float:
+        n = len(got)
+        assert spin_until(executor, lambda: len(got) > n, timeout=5.0)
+        return (bridge.get_clock().now().nanoseconds - stamp_ns(got[-1])) * 1e-9
+
+    try:
+        assert spin_until(executor, lambda: bridge.get_clock().now().nanoseconds > 0, timeout=5.0)
+        activate(bridge)
+        assert spin_until(executor, lambda: len(got) >= 25, timeout=10.0)
+        assert 0.0 < age_of_last_sample() < 0.05
+        step[0] = 500_000_000
+        spin_for(executor, 0.2)
+        ages = [age_of_last_sample() for _ in range(10)]
+        assert all(-0.01 < a < 0.05 for a in ages), ages
+        assert spin_until(executor, lambda: cmd_pub.get_subscription_count() >= 1, timeout=10.0)
+        cmd_pub.publish(command(got[-1].header.stamp, [], null=True))
+        assert spin_until(executor, lambda: bridge.counters['commands_null'] >= 1, timeout=5.0)
+        assert bridge.counters['commands_stale'] == 0
+        bridge._stop_link()
     finally:
         emu.stop()

@@ -1,4 +1,9 @@
-"""Mapping of the DAQ's wrapping microsecond clock onto host (ROS) time.
+"""Mapping of the DAQ's wrapping microsecond clock onto a host clock.
+
+The host clock must be one that is never stepped: the serial bridge uses the
+monotonic clock and moves the stamps onto the node clock afterwards (a forward
+step of the host clock would leave every stamp behind by the step, since the
+offset may rise only by ``drift_ppm``).
 
 The DAQ stamps each sample set with ``t_us``, a u32 microsecond counter that
 wraps every 2^32 us = 71.6 min.  The host sees frame k arrive at

@@ -20,9 +20,14 @@ starts the reader/writer threads of :class:`~.link.SerialLink`; *deactivate*
 sends a null valve command and closes the port; *cleanup* drops the
 publishers.  With ``autostart`` (default) ``main`` configures and activates at
 once.  Sample sets are published from the reader thread as soon as a frame is
-complete, stamped with the DAQ sampling instant mapped onto the node clock
-(:class:`~.clock.DaqClock`); the executor only runs the command callback and
-the diagnostics timer, and never touches the port.
+complete, stamped with the DAQ sampling instant: the DAQ clock is mapped onto
+the host's monotonic clock (:class:`~.clock.DaqClock`), which NTP never steps,
+and each stamp is moved onto the node clock with the node clock's offset from
+the monotonic one at that moment.  (Mapped onto the node clock directly, a
+forward step of the system time left every stamp behind by the step, the
+mapping being allowed to rise only by ``clock_drift_ppm``: a CI run saw every
+command dropped as 75 ms old.)  The executor only runs the command callback
+and the diagnostics timer, and never touches the port.
 """
 
 from __future__ import annotations
@@ -229,10 +234,14 @@ class SerialBridgeNode(LifecycleNode):
         else:
             self.get_logger().warning(f'DAQ link down: {reason}')
 
+    def _node_minus_monotonic_ns(self) -> int:
+        """Node clock minus the monotonic clock, ns (now; a step of the system time changes it)."""
+        return self.get_clock().now().nanoseconds - time.monotonic_ns()
+
     def _on_frames(self, frames: list, read_ns: int) -> None:
-        host_ns = self.get_clock().now().nanoseconds - (time.monotonic_ns() - read_ns)
+        to_node = self._node_minus_monotonic_ns()
         for f in frames:
-            stamp_ns = self.clock.stamp(f.t_us, host_ns)
+            stamp_ns = self.clock.stamp(f.t_us, read_ns) + to_node
             self._publish(f, stamp_ns)
             self.latencies_ns.append(time.monotonic_ns() - read_ns)
             with self._lock:
@@ -326,7 +335,8 @@ class SerialBridgeNode(LifecycleNode):
             return p.null_valve_frame(seq)
         if answered is None:
             self.counters['commands_unmatched'] += 1
-            return p.ValveFrame(seq, 0, 0, self.clock.to_daq(stamp_ns), valves)
+            return p.ValveFrame(seq, 0, 0, self.clock.to_daq(stamp_ns - self._node_minus_monotonic_ns()),
+                                valves)
         reply_seq, t_us = answered
         return p.ValveFrame(seq, p.FLAG_REPLY_VALID, reply_seq, t_us, valves)
 
