@@ -267,6 +267,31 @@ def test_setpoint_logged_after_its_attitude_is_explained(tmp_path):
     assert first['max_abs_diff'] == pytest.approx(step, rel=1e-6)
 
 
+@pytest.mark.parametrize('answered_twice', [False, True])
+def test_a_re_offered_set_0_is_one_period(tmp_path, answered_twice):
+    """Set 0's attitude twice in the bag (the plant re-offered it): one period, whether the controller
+    answered the repeat with the same demand again or (it held set 0 for its setpoint) only once."""
+    neutral = PlatformKinematics(load_platform(), 'gimbaled').lengths_for(0.0, 0.0).tolist()
+    with BagWriter(tmp_path / 'reoffer') as w:
+        for topic, t in (('/tvc/attitude', 'tvc_interfaces/msg/Attitude'),
+                         ('/tvc/attitude/setpoint', 'tvc_interfaces/msg/AttitudeSetpoint'),
+                         ('/tvc/valves/demand', 'tvc_interfaces/msg/ValveDemand')):
+            w.add_topic(topic, t)
+        for i, k in enumerate([0, 0, *range(1, 10)]):
+            w.write('/tvc/attitude/setpoint', encode('tvc_interfaces/msg/AttitudeSetpoint',
+                                                     _stamp(AttitudeSetpoint(), k)), k * DT_NS)
+            w.write('/tvc/attitude', encode('tvc_interfaces/msg/Attitude',
+                                            _stamp(Attitude(status=Attitude.STATUS_CALIBRATED), k)), k * DT_NS)
+            if i == 1 and not answered_twice:       # held: the repeat got no demand of its own
+                continue
+            d = _stamp(ValveDemand(length_desired=neutral, length_actual=neutral), k)
+            w.write('/tvc/valves/demand', encode('tvc_interfaces/msg/ValveDemand', d), k * DT_NS)
+    r = replay.replay_controller(replay.Bag(tmp_path / 'reoffer'))
+    assert r['periods'] == r['recorded_demands'] == 10 and r['repeated_attitudes'] == 1
+    assert r['watchdog_demands'] == 0 and r['repeated_demands'] == int(answered_twice)
+    assert r['resolved']['periods_differing'] == 0
+
+
 def test_stale_setpoint_gives_the_null_demand_after_stale_periods(tmp_path):
     """Setpoints stop after k = 9: from k = 12 (3 periods > 2 x 0.02 s) the node nulls the demand."""
     kin = PlatformKinematics(load_platform(), 'gimbaled')

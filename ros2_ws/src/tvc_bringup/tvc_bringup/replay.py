@@ -666,15 +666,18 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
     dem_topic = bag.topic('valves/demand')
 
     recorded_demands: dict[int, Any] = {}
-    watchdog = 0
+    watchdog = repeated_demands = 0
     for _, d in bag.read(dem_topic):
         key = stamp_ns(d.header)
-        if key in recorded_demands:     # a second demand at one stamp: the node's watchdog null
+        first = recorded_demands.get(key)
+        if first is None:
+            recorded_demands[key] = d
+        elif d == first:                # the same demand again: the answer to a repeated attitude
+            repeated_demands += 1
+        else:                           # another demand at one stamp: the node's watchdog null
             watchdog += 1
-            if recorded_demands[key].status == ValveDemand.STATUS_STALE_FEEDBACK:
+            if first.status == ValveDemand.STATUS_STALE_FEEDBACK:
                 recorded_demands[key] = d
-            continue
-        recorded_demands[key] = d
     events = bag.merged([att_topic, sp_topic])
     setpoints = [m for t, _, m in events if t == sp_topic]
 
@@ -697,7 +700,10 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
         else:                       # the recorder's receive time (None before the first /clock)
             now = log_time * 1e-9 if log_time else None
         bag_order_setpoint = _setpoint_stamp(naive.setpoint_for(stamp_seconds(msg.header)))
+        repeats = naive.repeats
         a = naive.on_attitude(msg, now)
+        if naive.repeats > repeats:     # the plant's re-offer of set 0: not a new period
+            continue
         rec = recorded_demands.get(key)
         if rec is None:
             resolved.on_attitude(msg, now)
@@ -733,7 +739,8 @@ def replay_controller(bag: Bag, controller: str | None = None, joint: str | None
         'differs_from_run': _differences_from_run({**values, 'controller': kind}, recorded,
                                                   ('controller', 'joint', 'load', *cli)),
         'periods': len(rows), 'recorded_demands': len(recorded_demands) + watchdog,
-        'watchdog_demands': watchdog, 'attitudes_without_demand': unmatched,
+        'watchdog_demands': watchdog, 'repeated_demands': repeated_demands,
+        'repeated_attitudes': naive.repeats, 'attitudes_without_demand': unmatched,
         'bag_order': {'max_abs_output_diff': np.max(np.abs(out_a - out_rec), axis=0).tolist(),
                       'periods_differing': int(sum(not _matches(r[2], r[4]) for r in rows)),
                       'status_differs': int(sum(r[2].status != r[4].status for r in rows))},
@@ -945,7 +952,7 @@ def format_controller(r: dict) -> str:
              *_run_differences(r),
              f'{r["periods"]} periods compared with {r["topics"]["demand"]} '
              f'({r["watchdog_demands"]} watchdog demands, {r["attitudes_without_demand"]} attitudes without a '
-             'recorded demand)',
+             f'recorded demand, {r["repeated_attitudes"]} repeated attitudes: set 0 re-offered)',
              f'bag order: max |output diff| HA1 {a["max_abs_output_diff"][0]:.3g}, HA2 '
              f'{a["max_abs_output_diff"][1]:.3g} units; {a["periods_differing"]} periods differ '
              f'({a["status_differs"]} in status)',
