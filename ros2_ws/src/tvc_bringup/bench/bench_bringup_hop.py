@@ -9,7 +9,10 @@ serialization.  The real-time chain sensor -> estimator -> controller -> planner
 -> command is three such hops, and a lock-step step is five (plant -> attitude
 source -> controller -> planner -> plant, with the trajectory alongside), so the
 graph's latency and real-time factor cannot beat 3x and 5x this figure.
-Reliable QoS, depth 10, a private DDS domain, localhost discovery.
+Reliable QoS, depth 10, a private DDS domain, localhost discovery.  Measured on
+Fast DDS's default transports (shared memory between local processes) and on
+UDPv4 only (``rclpy_hop_udp_*``), the transport the README recommends when
+nodes may be killed and restarted.
 """
 import os
 import subprocess
@@ -40,10 +43,21 @@ def echo() -> None:
 
 
 def main() -> None:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    default = os.environ.get('FASTDDS_BUILTIN_TRANSPORTS')
+    for prefix, transports, domain in (('rclpy_hop', default, DOMAIN), ('rclpy_hop_udp', 'UDPv4', DOMAIN + 1)):
+        if transports is None:
+            os.environ.pop('FASTDDS_BUILTIN_TRANSPORTS', None)
+        else:
+            os.environ['FASTDDS_BUILTIN_TRANSPORTS'] = transports   # read when the participant is made
+        measure(prefix, domain)
+
+
+def measure(prefix: str, domain: int) -> None:
+    """Print the one-hop latency percentiles as ``{prefix}_latency_p50/p99``."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.Popen([sys.executable, __file__, '--echo'], env=env)
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
+    rclpy.init(context=ctx, domain_id=domain)
     node = Node('hop_probe', context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
@@ -67,8 +81,8 @@ def main() -> None:
             if k >= WARM_UP:
                 rtt.append(got[-1] - sent)
         hop = np.asarray(rtt) / 2.0
-        print(f'rclpy_hop_latency_p50: {np.percentile(hop, 50) * 1e3:.3f} ms')
-        print(f'rclpy_hop_latency_p99: {np.percentile(hop, 99) * 1e3:.3f} ms')
+        print(f'{prefix}_latency_p50: {np.percentile(hop, 50) * 1e3:.3f} ms')
+        print(f'{prefix}_latency_p99: {np.percentile(hop, 99) * 1e3:.3f} ms')
     finally:
         proc.terminate()
         proc.wait(timeout=10)

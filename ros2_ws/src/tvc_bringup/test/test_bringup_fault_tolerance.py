@@ -130,7 +130,8 @@ def udp_transport(monkeypatch):
     saw a restarted planner publish ~85 commands that the plant never applied; 130 local kill and
     restart cycles on shared memory did not reproduce it.  What these tests check is the nodes'
     fail-safe and resumption, so they run on the transport that survives kills; one hop costs the
-    same on it (``bench_bringup_hop``: p50 0.24 vs 0.22 ms).  README: "Fault tolerance".
+    same on it (``rclpy_hop_udp_*`` and ``rclpy_hop_*`` in ``make bench``: p50 0.21-0.24 ms on
+    both).  README: "Fault tolerance".
     """
     monkeypatch.setenv('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
 
