@@ -9,7 +9,7 @@ import pytest
 
 from tvc_model.params import load_platform
 from tvc_model.rotations import gimbal_matrix
-from tvc_sim.sensors import SensorModel
+from tvc_sim.sensors import IMU_NAMES, SensorModel
 
 PLATFORM = load_platform()
 G = PLATFORM.geometry.gravity
@@ -89,7 +89,8 @@ def test_readings_are_quantized_to_16_bit_steps():
         m = r.imu[name]
         np.testing.assert_array_equal(m.accel, m.accel_counts * sc.accel.lsb)
         np.testing.assert_array_equal(m.gyro, m.gyro_counts * sc.gyro.lsb)
-        f, w = model.ideal_imu(state(q=(0.1234, -0.2345), qd=(0.3, -0.2)), 0 if name == 'lower' else 1)
+        forces, w = model.ideal_imu(state(q=(0.1234, -0.2345), qd=(0.3, -0.2)))
+        f = forces[IMU_NAMES.index(name)]
         assert np.all(np.abs(m.accel - f) <= sc.accel.lsb / 2 + 1e-12)
         assert np.all(np.abs(m.gyro - w) <= sc.gyro.lsb / 2 + 1e-12)
     assert sc.accel.lsb == pytest.approx(2 * 9.80665 / 32768, rel=1e-6)

@@ -129,9 +129,10 @@ class SensorModel:
         self.accel_bias = self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3))
         self.gyro_bias = self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3))
 
-    def ideal_imu(self, state, index: int) -> tuple[np.ndarray, np.ndarray]:
-        """Noise-free (specific force m/s^2, angular rate rad/s) in S of IMU ``index`` (0 lower, 1 upper)."""
-        return self.kinematics.imu(state.q, state.qd, state.qdd, float(self.heights[index]))
+    def ideal_imu(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free readings in S of both IMUs: specific forces (2, 3), m/s^2, one row per
+        ``IMU_NAMES`` entry (lower, upper), and the angular rate (3,), rad/s, the same for both."""
+        return self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
 
     def read(self, state) -> SensorReading:
         """Sample every sensor at ``state``.
@@ -148,7 +149,7 @@ class SensorModel:
         """
         sc = self.scaling
         imu = {}
-        forces, rate = self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
+        forces, rate = self.ideal_imu(state)
         for i, name in enumerate(IMU_NAMES):
             f = forces[i] + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
             w = rate + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
