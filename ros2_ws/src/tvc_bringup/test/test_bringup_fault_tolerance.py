@@ -187,8 +187,10 @@ def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_
     not_null = obs.null_from(first_missed + 2 * PERIOD_NS, now)
     assert not not_null, (f'{name} killed: spools not at null within two periods after the last valid '
                           f'command (first set without one: {first_missed * 1e-9:.3f} s): {not_null[:5]}')
-    # nothing but null commands (the controller's stale-feedback watchdog) answered a set after the kill
-    assert not [k for k, c in obs.commands.items() if k >= first_missed and not c.null]
+    # Nothing but null commands (the controller's stale-feedback watchdog) answered a set after the
+    # kill.  Set k itself may have been answered: a SIGKILLed planner can die between its sends to
+    # the readers, so this reader got the command for set k and the plant did not (a CI run saw it).
+    assert not [k for k, c in obs.commands.items() if k > first_missed and not c.null]
 
     graph.restart(name)
     restarted_at = obs.latest()
