@@ -34,6 +34,11 @@ against stamp: in real time the attitude's transport delay, already bounded by
 source is still initialising or degraded (acting on an uncalibrated estimate
 would move the table and spoil the at-rest calibration, sec. 5.4.1).
 
+Rate limit: the desired actuator lengths of a demand move at most as fast as
+an actuator can (:class:`~.setpoint_rate_limit.SetpointRateLimit`, from the
+table's lengths after a null demand); each limited demand is counted, with its
+reason (:attr:`DemandGate.rate_limit`).
+
 A repeat of the last attitude (same stamp, angles and status: the lock-step plant's
 re-offer of set 0 coming down the loop) is answered with the same demand
 again, not a second controller update, so a planner that missed the first
@@ -50,10 +55,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from tvc_interfaces.msg import Attitude, ValveDemand
+from tvc_model.motion_limits import max_rod_speed
 from tvc_runtime.repeats import LastAnswer
 from tvc_runtime.stamps import header_seconds
 
 from .actuator_targets import ActuatorTargets
+from .setpoint_rate_limit import SetpointRateLimit
 from .trajectories import Reachability, Setpoint
 
 NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
@@ -104,6 +111,11 @@ class DemandGate:
         Staleness limits of the attitude and of the setpoint used, in periods.
     await_setpoint : bool
         Lock-step: hold an attitude until its setpoint arrives (see the module).
+
+    Attributes
+    ----------
+    rate_limit : SetpointRateLimit
+        The bound on the desired lengths' rate (the platform's largest rod speed).
     """
 
     def __init__(self, controller, targets: ActuatorTargets, period: float, stale_periods: int,
@@ -112,6 +124,7 @@ class DemandGate:
         self.stale_periods, self.setpoint_stale_periods = stale_periods, setpoint_stale_periods
         self.await_setpoint = await_setpoint
         self.reach = Reachability(targets.kinematics, 'reject')
+        self.rate_limit = SetpointRateLimit(max_rod_speed(targets.kinematics.platform))
         self.setpoints: deque = deque(maxlen=SETPOINT_BUFFER)
         self.setpoint_invalid = ''
         self.held = None                  # the attitude awaiting its setpoint
@@ -232,6 +245,7 @@ class DemandGate:
             self.reset_pending = False
         if not 0.0 < dt <= self.limit + STAMP_TOLERANCE:    # first message, a repeated stamp, or after a gap
             dt = self.period
+        desired = self.rate_limit.apply(desired, actual, dt)
         output = self.controller.update(desired.lengths - actual, dt, desired)
         return Demand(ValveDemand.STATUS_OK, '', np.asarray(output, dtype=float), desired.lengths, actual)
 
@@ -241,6 +255,7 @@ class DemandGate:
 
     def _null(self, status: int, why: str, desired=None, actual=None) -> Demand:
         self.reset_pending = True
+        self.rate_limit.restart()
         actual = self.last_actual if actual is None else actual
         return Demand(status, why, np.zeros(2), actual if desired is None else desired.lengths, actual)
 
@@ -248,7 +263,8 @@ class DemandGate:
         """State to :meth:`restore` (the replay tries alternatives)."""
         integral = getattr(self.controller, 'integral', None)
         return (tuple(self.setpoints), self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
-                self.reset_pending, None if integral is None else integral.copy(), copy.copy(self._answers))
+                self.reset_pending, None if integral is None else integral.copy(), copy.copy(self._answers),
+                self.rate_limit.last)
 
     def restore(self, s: tuple) -> None:
         self.setpoints = deque(s[0], maxlen=SETPOINT_BUFFER)
@@ -256,3 +272,4 @@ class DemandGate:
         if s[5] is not None:
             self.controller.integral = s[5].copy()
         self._answers = copy.copy(s[6])
+        self.rate_limit.last = s[7]

@@ -10,7 +10,8 @@ from tvc_model.sensor_scaling import SensorScaling
 
 from tvc_daq_bridge import protocol as p
 from tvc_daq_bridge.calibration import FrameCalibrator
-from tvc_daq_bridge.plausibility import JOINT_MARGIN, SensorPlausibility, joint_range, max_joint_rate, max_rod_speed
+from tvc_daq_bridge.plausibility import JOINT_MARGIN, SensorPlausibility, joint_range
+from tvc_model.motion_limits import max_joint_rate, max_rod_speed
 
 PLATFORM = load_platform()
 CAL = FrameCalibrator(PLATFORM)

@@ -14,7 +14,7 @@ Limits (all derived from ``platform.yaml``, margins stated here):
   ``q_max`` is the largest gimbal angle inside the actuators' stroke
   (:func:`joint_range`); and a change between two frames of at most
   ``RATE_MARGIN * qdot_max * dt`` plus two counts, ``qdot_max`` being the
-  joint rate of the fastest rod (:func:`max_rod_speed`: full valve stroke at
+  joint rate of the fastest rod (:func:`tvc_model.motion_limits.max_rod_speed`: full valve stroke at
   the supply pressure, the load cell's design load pushing along) through
   the length Jacobian at the vertical (eq. 3.15);
 * spool angles: ``|theta_V| <= valve stroke + SPOOL_MARGIN``;
@@ -34,8 +34,8 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from tvc_model.hydraulics import ValveHydraulics
 from tvc_model.kinematics import PlatformKinematics
+from tvc_model.motion_limits import max_joint_rate
 from tvc_model.params import Platform
 from tvc_model.sensor_scaling import ADC_CHANNELS, SensorScaling
 
@@ -94,21 +94,6 @@ def joint_range(kinematics: PlatformKinematics) -> float:
                         else (lo, q[k] * sign)
                 best = max(best, lo)
     return best
-
-
-def max_rod_speed(platform: Platform) -> float:
-    """Rod speed at full valve stroke with the load cell's design load pushing along, m/s (eq. 4.1)."""
-    h, stroke, load = ValveHydraulics(platform), platform.valve.stroke, platform.sensors.load_cell.range
-    return max(abs(h.steady_speed(stroke, -load)), abs(h.steady_speed(-stroke, load)))
-
-
-def max_joint_rate(platform: Platform, kinematics: PlatformKinematics) -> float:
-    """Upper bound of |alpha_dot|, |beta_dot| from :func:`max_rod_speed` at the vertical, rad/s.
-
-    ``q_dot = J_l^-1 l_dot`` (eq. 3.15) with every rod at the bound.
-    """
-    jinv = np.linalg.inv(kinematics.actuators(np.zeros(2)).jacobian)
-    return float(np.abs(jinv).sum(axis=1).max() * max_rod_speed(platform))
 
 
 class SensorPlausibility:
