@@ -262,11 +262,11 @@ def test_lock_step_attitude_waits_for_its_setpoint(node_factory, executor):
     rig.attitude.publish(msg)
     assert spin_until(executor, lambda: rig.node._gate.held is not None, timeout=3.0)
     assert len(rig.demands) == n                         # held: nothing published yet
-    rig.setpoint.publish(_stamped_setpoint(2.02, 3.0 * DEG))
+    rig.setpoint.publish(_stamped_setpoint(2.02, 2.0 * DEG))     # (a step the rod speed allows in a period)
     assert spin_until(executor, lambda: len(rig.demands) > n, timeout=3.0)
     d = rig.demands[-1]
     assert _seconds(d.header.stamp) == pytest.approx(2.02) and d.status == ValveDemand.STATUS_OK
-    np.testing.assert_allclose(d.length_desired, _expected_lengths(3.0 * DEG, 0.0, 0.0, 0.0)[0], atol=1e-12)
+    np.testing.assert_allclose(d.length_desired, _expected_lengths(2.0 * DEG, 0.0, 0.0, 0.0)[0], atol=1e-12)
 
 
 def test_lock_step_wait_expires_on_a_dead_trajectory(node_factory, executor):
@@ -330,9 +330,7 @@ def test_invalid_gains_at_start_up_and_on_change(node_factory):
     assert not nan.successful
     over = node.set_parameters([Parameter('output_limit', value=500.0)])[0]   # beyond the valve stroke
     assert not over.successful
-    bad_kind = node.set_parameters([Parameter('controller', value='lqr')])[0]
-    assert not bad_kind.successful and 'lqr' in bad_kind.reason
-    ok = node.set_parameters([Parameter('pi.ki', value=0.0), Parameter('controller', value='pi')])[0]
+    ok = node.set_parameters([Parameter('pi.ki', value=0.0)])[0]
     assert ok.successful and node._gate.controller.ki == 0.0
 
 
@@ -376,3 +374,29 @@ def test_node_demand_is_the_core_laws_and_nulls_on_a_stale_setpoint(node_factory
         status.append(rig.send_attitude(t, 7.5 * DEG, 0.5))
     assert status[-1].status == ValveDemand.STATUS_STALE_SETPOINT
     assert list(status[-1].output) == [0.0, 0.0]
+
+
+def test_a_setpoint_jump_is_rate_limited_and_counted_on_diagnostics(node_factory, executor):
+    """Issue 12, item 2: a jump to 10 deg is acted on at most at the platform's largest rod speed
+    (tvc_model.motion_limits.max_rod_speed) per period, and each limited demand is counted with its reason."""
+    from tvc_model.motion_limits import max_rod_speed
+    bound = max_rod_speed(PLATFORM) * PERIOD
+    rig = Rig(node_factory, executor, controller='p')
+    start = PlatformKinematics(PLATFORM, 'gimbaled').lengths_for(0.0, 0.0)
+    desired = [start]
+    for k in range(4):
+        t = 5.0 + k * PERIOD
+        rig.tick(t)
+        rig.send_setpoint(t, 10.0 * DEG, 0.0)
+        d = rig.send_attitude(t, 0.0, 0.0)
+        assert d.status == ValveDemand.STATUS_OK, d.reason
+        desired.append(np.array(d.length_desired))
+    steps = np.abs(np.diff(np.vstack(desired), axis=0)).max(axis=1)
+    np.testing.assert_allclose(steps, bound, rtol=1e-9)          # at the bound, never beyond
+    assert rig.node._gate.rate_limit.limited == 4
+    rig.diagnostics.clear()
+    rig.tick(6.5)
+    assert spin_until(executor, lambda: bool(rig.diagnostics), timeout=3.0)
+    status = rig.diagnostics[-1].status[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['setpoint_rate_limited'] == '4' and 'setpoint rate limited' in status.message

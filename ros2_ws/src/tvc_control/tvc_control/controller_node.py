@@ -22,7 +22,9 @@ valves within two periods), when no
 setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
-arriving.  Health on ``/diagnostics`` at about 1 Hz.
+arriving.  The desired actuator lengths move at most at the platform's
+largest rod speed (a setpoint jump is followed at the rig's own top speed;
+counted as ``setpoint_rate_limited``).  Health on ``/diagnostics`` at about 1 Hz.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate
 from .controller_params import controller_spec
 from .controllers import GAIN_NAMES, make_controller
 
-_REBUILD = {'controller', 'output_limit', 'load'} | {f'{k}.{g}' for k, gs in GAIN_NAMES.items() for g in gs}
+_REBUILD = {'load'} | {f'{k}.{g}' for k, gs in GAIN_NAMES.items() for g in gs}
 
 
 
@@ -73,6 +75,7 @@ class ControllerNode(Node):
         self.counts = {'demands': 0, 'null_demands': 0, 'rejected_attitude': 0, 'rejected_setpoint': 0,
                        'saturated': 0, 'setpoint_waits_expired': 0}
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
+        self._limited_reported = 0     # setpoint_rate_limited at the last /diagnostics
 
         self._pub = self.create_publisher(ValveDemand, 'valves/demand', 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -194,10 +197,16 @@ class ControllerNode(Node):
         status.hardware_id = 'tvc_control'
         status.level = DiagnosticStatus.OK if self._last_status == ValveDemand.STATUS_OK else DiagnosticStatus.WARN
         status.message = self._last_reason or 'ok'
+        limit = self._gate.rate_limit
+        if limit.limited > self._limited_reported:       # limited since the last report: say why
+            status.message = f'{status.message}; {limit.reason}'
+            self._limited_reported = limit.limited
         status.values = [KeyValue(key='controller', value=self._gate.controller.kind)] + \
             [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()] + \
             [KeyValue(key='repeated_attitudes', value=str(self._gate.repeats)),
-             KeyValue(key='parameter_changes', value=str(parameter_changes(self)))]
+             KeyValue(key='parameter_changes', value=str(parameter_changes(self))),
+             KeyValue(key='setpoint_rate_limited', value=str(limit.limited)),
+             KeyValue(key='setpoint_rate_limit', value=f'{limit.speed:.4f} m/s')]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [status]
