@@ -133,11 +133,12 @@ def test_a_repeated_demand_is_answered_with_the_same_command(node_factory, execu
 def test_period_parameter(node_factory, executor):
     rig = Rig(node_factory, executor, period=0.01)
     assert rig.demand(0.5, [0.0, 0.0]).step == 50
-    bad = rig.node.set_parameters([Parameter('period', value=-0.01)])[0]
-    assert not bad.successful
-    assert rig.node.set_parameters([Parameter('period', value=0.02)])[0].successful
-    assert rig.demand(1.0, [0.0, 0.0]).step == 50
-    assert rig.node.get_parameter('period').value == 0.02
+    # the period times every command: a safety parameter, read-only at run time
+    refused = rig.node.set_parameters([Parameter('period', value=0.02)])[0]
+    assert not refused.successful and 'read-only' in refused.reason
+    assert rig.demand(1.0, [0.0, 0.0]).step == 100
+    assert rig.node.get_parameter('period').value == 0.01
+    assert rig.node.describe_parameter('period').read_only
     rng = rig.node.describe_parameter('period').floating_point_range[0]
     assert (rng.from_value, rng.to_value) == (1e-4, 1.0)
     assert rig.node.describe_parameter('platform_file').read_only

@@ -65,12 +65,14 @@ def gain_param(kind: str, gain: str, platform: Platform) -> Param:
         return Param(f'{kind}.windup_limit', CONTROLLER_GAINS[kind].get('windup_limit',
                                                                        platform.valve.output_full_scale),
                      'an actuator\'s integral is reset when |output| exceeds this (sec. 6.5; '
-                     'default: the valve saturation, half of it for computed_torque)', 'units',
-                     lo=1.0e-6, hi=1.0e6, dynamic=True)
+                     'default: the valve saturation, half of it for computed_torque; a safety limit: '
+                     'read-only at run time)', 'units', lo=1.0e-6, hi=1.0e6)
     unit, lo, hi, text = _GAINS[(kind, gain)]
     default = CONTROLLER_GAINS[kind][gain]
     live = (lo, min(hi, LIVE_GAIN_FACTOR * default)) if gain in ('kp', 'ki', 'kv') else None
-    return Param(f'{kind}.{gain}', default, text, unit, lo=lo, hi=hi, dynamic=True, live=live)
+    guard = gain == 'guard'      # bounds what the law may do to the rig: a safety parameter
+    return Param(f'{kind}.{gain}', default, text + ('; a safety limit: read-only at run time' if guard else ''),
+                 unit, lo=lo, hi=hi, dynamic=not guard, live=live)
 
 
 def controller_spec(platform: Platform) -> ParamSpec:
@@ -80,11 +82,13 @@ def controller_spec(platform: Platform) -> ParamSpec:
         PLATFORM_FILE,
         Param('controller', KINDS[0], 'control law: P (sec. 5.2), PI with anti-windup (sec. 6.5), '
               'model-based, identification excitation, or the future work of sec. 7.1: gravity '
-              'compensation, computed torque with a self-tuning PD, robust inverse dynamics',
-              choices=KINDS, dynamic=True),
+              'compensation, computed torque with a self-tuning PD, robust inverse dynamics (chosen at '
+              'start-up: a law, the identification excitation among them, is not switched under a '
+              'running rig)', choices=KINDS, safety=True),
         *(gain_param(kind, g, platform) for kind in KINDS for g in GAIN_NAMES[kind]),
         Param('output_limit', valve.output_full_scale, 'output saturation (full spool stroke = '
-              'valve.output_full_scale)', 'units', lo=1.0e-6, hi=valve.output_full_scale, dynamic=True),
+              'valve.output_full_scale; a safety limit: read-only at run time)', 'units', lo=1.0e-6,
+              hi=valve.output_full_scale),
         Param('joint', DEFAULT_JOINT, 'platform joint: actual lengths from alpha/beta (gimbaled) or '
               'from theta/phi (homokinetic)', choices=JOINTS),
         Param('load', DEFAULT_LOAD, 'payload of the model-based gravity compensation (platform.yaml '

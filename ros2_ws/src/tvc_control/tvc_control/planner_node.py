@@ -39,7 +39,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('planner', **kwargs)
-        platform, p = declare_platform_spec(self, planner_spec, self._on_set_parameters)
+        platform, p = declare_platform_spec(self, planner_spec)
         self._valve = platform.valve
         self._period = p['period']
         self.core = ValvePlanning(self._valve, self._period, self.get_logger())
@@ -51,11 +51,6 @@ class PlannerNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f'PDHV stepper planner, period {self._period:g} s, '
                                f'{math.degrees(self._valve.step_angle):g} deg steps')
-
-    def _on_set_parameters(self, changes: dict) -> None:
-        """Apply a run-time change the spec accepted (the period)."""
-        if 'period' in changes:
-            self._period = self.core.period = changes['period']
 
     def _on_demand(self, msg: ValveDemand) -> None:
         cmd = self.core.on_demand(msg)

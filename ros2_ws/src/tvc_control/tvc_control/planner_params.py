@@ -17,5 +17,6 @@ def planner_spec(platform: Platform) -> ParamSpec:
     return ParamSpec('planner', [
         PLATFORM_FILE,
         Param('period', platform.daq.period, 'control period; command.step = round(stamp / period) '
-              '(default: 1 / platform daq.rate)', 's', lo=1e-4, hi=1.0, dynamic=True),
+              '(default: 1 / platform daq.rate; it times every command: read-only at run time)', 's',
+              lo=1e-4, hi=1.0, safety=True),
     ])

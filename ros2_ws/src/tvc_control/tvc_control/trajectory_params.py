@@ -58,8 +58,8 @@ def trajectory_spec(platform: Platform) -> ParamSpec:
         Param('out_of_reach', REACH_MODES[0], 'a setpoint outside the stroke: clip it '
               '(AttitudeSetpoint.clipped = true) or reject it (not published)', choices=REACH_MODES,
               dynamic=True),
-        Param('stroke_margin', 1.0e-3, 'length kept from each stroke end by the reachability check',
-              'm', lo=0.0, hi=0.02, dynamic=True),
+        Param('stroke_margin', 1.0e-3, 'length kept from each stroke end by the reachability check '
+              '(a safety limit: read-only at run time)', 'm', lo=0.0, hi=0.02),
         Param('lookahead_periods', 1, 'publish each setpoint this many periods ahead of the clock, so '
               'it is there before the attitude it pairs with', lo=0, hi=50),
     ])

@@ -16,6 +16,14 @@ Value rules (:meth:`Param.check`), the same at start-up and at run time:
 * strings must be one of ``choices`` when choices are given;
 * lists keep the element type of the default (an empty default list is a list
   of strings).
+
+Safety parameters (:attr:`Param.is_safety`: limits, timeouts, staleness and
+watchdog periods, the serial port, the clock source, the period the chain is
+timed by, a guard) are read-only at run time on every node: anyone on the DDS
+domain can ask for a change, and none of these may move under a running rig.
+A parameter is one by its name (:data:`SAFETY_WORDS`) or by ``safety=True``
+where its name does not say so; ``test_bringup_safety_parameters.py`` walks
+every node spec of the graphs and refuses a dynamic one.
 """
 
 from __future__ import annotations
@@ -25,6 +33,9 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Iterator, Mapping
 
 _SCALARS = (bool, int, float, str)
+#: Words of a parameter name (split at ``.`` and ``_``) that make it a safety parameter.
+SAFETY_WORDS = frozenset({'limit', 'timeout', 'stale', 'watchdog', 'age', 'guard', 'port', 'baud', 'clock',
+                          'sim', 'margin', 'platform'})
 
 
 class ParamSpecError(ValueError):
@@ -67,6 +78,8 @@ class Param:
         start-up override may use the whole range, a change while the node
         runs (anyone on the DDS domain can ask for one) must stay inside
         ``live`` (closed).
+    safety : bool
+        A safety parameter whose name does not say so (:attr:`is_safety`).
     """
 
     name: str
@@ -78,6 +91,7 @@ class Param:
     choices: tuple[str, ...] = ()
     dynamic: bool = False
     live: tuple[float, float] | None = None
+    safety: bool = False
 
     def __post_init__(self) -> None:
         if (self.lo is None) != (self.hi is None):
@@ -100,6 +114,11 @@ class Param:
         object.__setattr__(self, 'choices', tuple(self.choices))
         # The default itself must pass the rules.
         object.__setattr__(self, 'default', self.check(self.default))
+
+    @property
+    def is_safety(self) -> bool:
+        """Whether this is a safety parameter (``safety``, or a word of :data:`SAFETY_WORDS` in its name)."""
+        return self.safety or not SAFETY_WORDS.isdisjoint(self.name.replace('.', '_').split('_'))
 
     @property
     def is_list(self) -> bool:

@@ -19,7 +19,10 @@ says.  The spec's rules hold at start-up and at run time alike:
   (:meth:`~tvc_model.param_spec.Param.check_live`), and every accepted one is
   logged at WARN with the old and the new value and counted
   (:func:`parameter_changes`, for the node's /diagnostics): anyone on the DDS
-  domain can ask for one.
+  domain can ask for one;
+* ``use_sim_time`` (rclpy's own, the node's clock source) is a safety
+  parameter like the spec's read-only ones: set at start-up, a run-time change
+  is refused (:data:`CLOCK_SOURCE`).
 """
 
 from __future__ import annotations
@@ -37,6 +40,9 @@ from tvc_model.params import PLATFORM_FILE, Platform, load_platform
 
 
 _CHANGES: 'weakref.WeakKeyDictionary[Node, int]' = weakref.WeakKeyDictionary()
+#: rclpy's clock-source parameter: switching it under a running node would stop its clock at the
+#: last /clock (staleness checks and watchdogs on the node clock would no longer fire).
+CLOCK_SOURCE = 'use_sim_time'
 
 
 def parameter_changes(node: Node) -> int:
@@ -117,6 +123,10 @@ def declare_spec(node: Node, spec: ParamSpec,
     def on_set(params: list[Parameter]) -> SetParametersResult:
         changes = {}
         for q in params:
+            if q.name == CLOCK_SOURCE and q.value != node.get_parameter(CLOCK_SOURCE).value:
+                reason = f'{CLOCK_SOURCE}: refused at run time, the clock source is read-only (set it at start-up)'
+                node.get_logger().warning(f'refused run-time change: {reason}', throttle_duration_sec=1.0)
+                return SetParametersResult(successful=False, reason=reason)
             if q.name not in spec:
                 continue
             try:

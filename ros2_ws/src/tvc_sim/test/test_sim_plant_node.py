@@ -166,12 +166,12 @@ def test_invalid_parameters_are_refused(node_factory):
     with pytest.raises(ValueError, match='use_sim_time'):
         node_factory(PlantNode, parameter_overrides=[Parameter('use_sim_time', value=True)])
     node = node_factory(PlantNode)
-    res = node.set_parameters([Parameter('command_timeout', value=-1.0)])
-    assert not res[0].successful
     res = node.set_parameters([Parameter('joint', value='homokinetic')])
     assert not res[0].successful                       # read-only
-    assert node.set_parameters([Parameter('command_timeout', value=0.5)])[0].successful
-    assert node.command_timeout == 0.5
+    # the fail-safe's timeout is a safety parameter: read-only at run time, with the reason
+    res = node.set_parameters([Parameter('command_timeout', value=60.0)])[0]
+    assert not res.successful and 'read-only' in res.reason
+    assert node.command_timeout == 1.0
 
 
 def test_realtime_watchdog_nulls_the_valves_when_the_controller_stops(node_factory, executor):

@@ -68,7 +68,7 @@ class PlantNode(Node):
 
     def __init__(self, plant_factory=None, **kwargs):
         super().__init__('plant', **kwargs)
-        self.platform, p = declare_platform_spec(self, plant_spec, self._on_set_parameters)
+        self.platform, p = declare_platform_spec(self, plant_spec)
         self._values = p
         self.mode = p['mode']
         self.joint = p['joint']
@@ -109,17 +109,6 @@ class PlantNode(Node):
     def _awaiting(self) -> bool:
         """Lockstep: a set is published and its command not yet executed."""
         return self.lockstep.awaiting
-
-    # ------------------------------------------------------------------ parameters
-    def _on_set_parameters(self, changes: dict) -> None:
-        """Apply a run-time change the spec accepted (``command_timeout``)."""
-        if 'command_timeout' in changes:
-            self.command_timeout = changes['command_timeout']
-            if self._timeout_timer is not None:
-                self.destroy_timer(self._timeout_timer)
-                self._timeout_timer = None
-                if self._awaiting:
-                    self._arm_timeout()
 
     # ------------------------------------------------------------------ lock-step
     def _try_start(self) -> None:

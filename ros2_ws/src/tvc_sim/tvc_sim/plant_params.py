@@ -31,7 +31,7 @@ def plant_spec(platform: Platform) -> ParamSpec:
         Param('period', platform.daq.period, 'step period (default: 1 / platform daq.rate)', 's',
               lo=1e-3, hi=1.0),
         Param('command_timeout', 1.0, 'lockstep: wall time to wait for a step\'s command before sending '
-              'the valves to null', 's', lo=0.001, hi=60.0, dynamic=True),
+              'the valves to null (a safety limit: read-only at run time)', 's', lo=0.001, hi=60.0),
         Param('start_timeout', 10.0, 'lockstep: wall time to wait for the loop before the first step, '
               'and for the first command (set 0 is re-published until it is answered)', 's',
               lo=0.0, hi=600.0),
