@@ -13,6 +13,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.py')),
+        ('share/' + package_name + '/security', glob('security/*.xml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -30,6 +31,7 @@ setup(
             'evaluate = tvc_bringup.evaluate:main',
             'replay = tvc_bringup.replay:main',
             'identify = tvc_bringup.identify:main',
+            'policy = tvc_bringup.access_policy:main',
         ],
     },
 )

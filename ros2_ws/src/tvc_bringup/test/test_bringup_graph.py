@@ -161,7 +161,7 @@ def test_graph_options_default_to_the_node_specs():
 def test_each_graph_takes_only_its_own_arguments():
     from tvc_bringup.graph import arguments
     sim, hw = ({a.name for a in arguments(k)} for k in ('sim', 'hardware'))
-    assert sim - hw == {'mode', 'fluid', 'seed', 'duration'} and hw - sim == {'port'}
+    assert sim - hw == {'mode', 'fluid', 'seed', 'duration'} and hw - sim == {'port', 'discovery', 'static_peers'}
     with pytest.raises(ValueError, match="unknown launch argument 'fluid' of the hardware graph"):
         parse_launch_arguments(['fluid:=compressible'], 'hardware')
     with pytest.raises(ValueError, match="unknown launch argument 'port' of the sim graph"):

@@ -39,6 +39,8 @@ ROS_PARAMETERS = ('use_sim_time',)
 ATTITUDE_SOURCES = ('estimator', 'encoders')
 SOURCE_INPUT = {'encoders': 'gimbal/joint_states', 'estimator': 'imu/lower/data_raw'}   # attitude source's input
 GRAPHS = ('sim', 'hardware')
+#: DDS discovery of the hardware graph: its own machine only, or (opted in) the whole subnet.
+DISCOVERY = ('localhost', 'subnet')
 
 
 @dataclass
@@ -53,6 +55,7 @@ class NodeSpec:
     remappings: list[tuple[str, str]] = field(default_factory=list)
     arguments: list[str] = field(default_factory=list)
     required: bool = False   # the graph ends when a required node exits
+    environment: dict[str, str | None] = field(default_factory=dict)   # for this process (None: unset)
 
     def ros_arguments(self, namespace: str) -> list[str]:
         """The command-line arguments ``ros2 run`` / launch_ros would pass."""
@@ -102,6 +105,8 @@ class GraphOptions:
     record: bool = False
     bag: str = ''                  # output of the recorder when record is on
     port: str = SERIAL_SPEC['port'].default     # hardware only
+    discovery: str = DISCOVERY[0]  # hardware only: DDS discovery range (ROS_AUTOMATIC_DISCOVERY_RANGE)
+    static_peers: str = ''         # hardware only: ';'-separated hosts discovered besides (ROS_STATIC_PEERS)
     live: bool = False             # serve the graph read-only to Foxglove (tvc_viz live, ws://127.0.0.1:8765)
     config_dir: str = ''           # directory of per-node YAML files ('' = packaged)
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)   # node name -> parameter overrides
@@ -115,6 +120,8 @@ class GraphOptions:
             raise ValueError(f'duration={self.duration}: must be >= 0')
         if self.record and not self.bag:
             raise ValueError('record=true needs bag=<output path>')
+        if any(c.isspace() for c in self.static_peers):
+            raise ValueError(f'static_peers={self.static_peers!r}: hosts separated by ";", no spaces')
         if self.joint == 'homokinetic' and self.attitude_source == 'encoders':
             raise ValueError('the homokinetic platform has no encoders (sec. 5.4): use attitude_source=estimator')
 
@@ -165,6 +172,11 @@ ARGUMENTS = {a.name: a for a in [
     _argument('record', 'record every topic of the run to bag (from set 0 in lock-step)'),
     _argument('bag', 'output directory of the recording (record:=true)'),
     _argument('port', 'serial bridge', ('hardware',), param=SERIAL_SPEC['port']),
+    _argument('discovery', 'DDS discovery of the graph: localhost (the default: only processes on this '
+              'machine discover the graph) or subnet (opt in: every machine on the subnet can, and can '
+              'publish to it; see the README\'s threat model)', ('hardware',), choices=DISCOVERY),
+    _argument('static_peers', "hosts discovered besides localhost, ';'-separated (ROS_STATIC_PEERS; "
+              "'': none)", ('hardware',)),
     _argument('live', 'serve the graph read-only to Foxglove (tvc_viz live server, ws://127.0.0.1:8765)'),
     _argument('config_dir', "directory of per-node parameter override files <node>.yaml ('': each "
               "package's config/)"),
@@ -279,13 +291,54 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
 
 
 def hardware_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
-    """The serial DAQ bridge in place of the plant: same topics, same remaps."""
+    """The serial DAQ bridge in place of the plant: same topics, same remaps; discovery confined.
+
+    Every process gets :func:`discovery_environment` (localhost only unless
+    ``discovery=subnet``): a rig's valves must not be reachable from the
+    building's network by default.
+    """
     opts.validate()
     opts.mode = 'realtime'
     bridge = NodeSpec('tvc_daq_bridge', 'serial', 'daq_bridge', {'port': opts.port},
                       _config(opts, 'tvc_daq_bridge', 'serial', share), required=True)
-    return _apply_overrides(recorder_node(opts) + control_nodes(opts, share) + view_nodes(opts, 'attitude')
-                            + [bridge], opts)
+    nodes = recorder_node(opts) + control_nodes(opts, share) + view_nodes(opts, 'attitude') + [bridge]
+    for n in nodes:                 # the whole graph discovers alike (localhost unless opted in)
+        n.environment.update(discovery_environment(opts, share))
+    return _apply_overrides(nodes, opts)
+
+
+#: The Fast DDS profile of ``discovery=localhost``: the participants' UDP transport on the loopback only.
+LOCALHOST_PROFILE = 'security/fastdds_localhost.xml'
+
+
+def discovery_environment(opts: GraphOptions, share: callable) -> dict[str, str | None]:
+    """Environment of every process of the hardware graph (None: removed): who can discover it.
+
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE`` and ``ROS_STATIC_PEERS`` are ROS 2
+    Jazzy's discovery options (rmw_fastrtps honours them; the deprecated
+    ``ROS_LOCALHOST_ONLY`` would override the range, so it is removed).  The
+    LOCALHOST range only stops the graph looking beyond this machine; with no
+    static peers, :data:`LOCALHOST_PROFILE` (``FASTRTPS_DEFAULT_PROFILES_FILE``)
+    also binds its transport to the loopback, so that a machine naming this
+    host as its static peer cannot join either.
+    """
+    env: dict[str, str | None] = {'ROS_AUTOMATIC_DISCOVERY_RANGE': opts.discovery.upper(),
+                                  'ROS_STATIC_PEERS': opts.static_peers or None, 'ROS_LOCALHOST_ONLY': None}
+    if opts.discovery == 'localhost' and not opts.static_peers:
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(Path(share('tvc_bringup')) / LOCALHOST_PROFILE)
+    return env
+
+
+def discovery_message(opts: GraphOptions) -> str:
+    """The line the hardware graph logs when it starts: who can discover it."""
+    if opts.discovery == 'localhost' and not opts.static_peers:
+        return ('discovery: localhost only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, UDP on the loopback '
+                f'only: {LOCALHOST_PROFILE}); discovery:=subnet or static_peers:=HOST opens it')
+    peers = f', static peers {opts.static_peers} (every interface)' if opts.static_peers else ''
+    if opts.discovery == 'localhost':
+        return f'discovery: localhost (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST){peers}: those hosts can join the graph'
+    return (f'discovery: SUBNET (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET){peers}: every machine on the subnet '
+            'can discover the graph and publish to it')
 
 
 def _apply_overrides(nodes: list[NodeSpec], opts: GraphOptions) -> list[NodeSpec]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from .graph import GraphOptions, arguments, hardware_graph, simulation_graph
+from .graph import GraphOptions, arguments, discovery_environment, discovery_message, hardware_graph, simulation_graph
 
 
 def declared_arguments(kind: str) -> list[dict[str, Any]]:
@@ -37,7 +37,8 @@ def generate(kind: str):
     """LaunchDescription with one DeclareLaunchArgument per argument of graph ``kind``."""
     from ament_index_python.packages import get_package_share_directory
     from launch import LaunchDescription
-    from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+    from launch.actions import (DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction, RegisterEventHandler,
+                                SetEnvironmentVariable, UnsetEnvironmentVariable)
     from launch.event_handlers import OnProcessExit
     from launch.events import Shutdown
     from launch_ros.actions import Node
@@ -50,6 +51,10 @@ def generate(kind: str):
         opts = parse_launch_arguments(launch_pairs(kind, context.launch_configurations), kind)
         build = simulation_graph if kind == 'sim' else hardware_graph
         actions = []
+        if kind == 'hardware':      # every node of the graph discovers alike (before any is started)
+            actions.append(LogInfo(msg=discovery_message(opts)))
+            for name, value in discovery_environment(opts, get_package_share_directory).items():
+                actions.append(UnsetEnvironmentVariable(name) if value is None else SetEnvironmentVariable(name, value))
         for spec in build(opts, get_package_share_directory):
             node = Node(package=spec.package, executable=spec.executable, name=spec.name,
                         namespace=opts.namespace, output='screen',

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -22,7 +23,8 @@ import time
 from typing import Callable, Sequence
 
 from .ament import find_executable, share_directory
-from .graph import ARGUMENTS, GRAPHS, GraphOptions, NodeSpec, arguments, hardware_graph, simulation_graph
+from .graph import (ARGUMENTS, GRAPHS, GraphOptions, NodeSpec, arguments, discovery_message, hardware_graph,
+                    simulation_graph)
 
 GRACE_SIGINT = 5.0
 GRACE_SIGTERM = 3.0
@@ -113,8 +115,9 @@ class Graph:
         for spec in self.nodes:
             if only is not None and spec.name not in only:
                 continue
-            proc = subprocess.Popen(self.command(spec), env=self.env, stdout=subprocess.PIPE,
-                                    stderr=subprocess.STDOUT, text=True, bufsize=1,
+            env = {**self.env, **spec.environment}
+            proc = subprocess.Popen(self.command(spec), env={k: v for k, v in env.items() if v is not None},
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                                     start_new_session=True)
             self.procs[spec.name] = proc
             t = threading.Thread(target=self._pump, args=(spec.name, proc), daemon=True)
@@ -198,7 +201,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         graph = Graph(nodes, opts.namespace)
         if args.print:
             for spec in nodes:
-                print(' '.join(graph.command(spec)))
+                unset = [f'-u {k}' for k, v in spec.environment.items() if v is None]   # env(1): options first
+                assign = [f'{k}={shlex.quote(v)}' for k, v in spec.environment.items() if v is not None]
+                print(' '.join((['env', *unset, *assign] if spec.environment else []) + graph.command(spec)))
             return 0
     except (ValueError, LookupError) as exc:
         print(f'graph: error: {exc}', file=sys.stderr)
@@ -211,6 +216,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    if args.kind == 'hardware':
+        graph.echo(f'[graph] {discovery_message(opts)}')
     graph.start()
     code = None
     while not stop.is_set() and code is None:
