@@ -82,9 +82,8 @@ def controller_spec(platform: Platform) -> ParamSpec:
         PLATFORM_FILE,
         Param('controller', KINDS[0], 'control law: P (sec. 5.2), PI with anti-windup (sec. 6.5), '
               'model-based, identification excitation, or the future work of sec. 7.1: gravity '
-              'compensation, computed torque with a self-tuning PD, robust inverse dynamics (chosen at '
-              'start-up: a law, the identification excitation among them, is not switched under a '
-              'running rig)', choices=KINDS, safety=True),
+              'compensation, computed torque with a self-tuning PD, robust inverse dynamics (a start-up '
+              'choice: never switched under a running rig)', choices=KINDS, safety=True),
         *(gain_param(kind, g, platform) for kind in KINDS for g in GAIN_NAMES[kind]),
         Param('output_limit', valve.output_full_scale, 'output saturation (full spool stroke = '
               'valve.output_full_scale; a safety limit: read-only at run time)', 'units', lo=1.0e-6,
