@@ -49,7 +49,8 @@ def test_ros_arguments_match_ros2_run_syntax():
                                                                'controller': 'pi'},
                     ['/cfg/controller.yaml'], [('attitude', 'attitude/encoders')])
     assert spec.ros_arguments('tvc') == [
-        '--ros-args', '-r', '__node:=controller', '-r', '__ns:=/tvc', '--params-file', '/cfg/controller.yaml',
+        '--ros-args', '-r', '__node:=controller', '-r', '__ns:=/tvc', '--enclave', '/tvc/controller',
+        '--params-file', '/cfg/controller.yaml',
         '-p', 'kp:=150000.0', '-p', 'use_sim_time:=true', '-p', 'controller:=pi',
         '-r', 'attitude:=attitude/encoders']
 

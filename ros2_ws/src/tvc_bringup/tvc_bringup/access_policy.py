@@ -164,7 +164,8 @@ def policy_xml(namespace: str = 'tvc') -> str:
              f'<policy version="{POLICY_VERSION}">', '  <enclaves>']
     for name, p in sorted(profiles(namespace).items()):
         i = '          '
-        lines += [f'    <enclave path="/{namespace}/{name}">', '      <profiles>',
+        enclave = NodeSpec('', '', name).enclave(namespace)      # the --enclave the graph gives the node
+        lines += [f'    <enclave path="{enclave}">', '      <profiles>',
                   f'        <profile ns="/{namespace}" node="{name}">',
                   *_topics('publish', p.publish, i), *_topics('subscribe', p.subscribe, i),
                   f'{i}<services reply="ALLOW">', *(f'{i}  <service>{s}</service>' for s in sorted(p.services)),

@@ -57,11 +57,16 @@ class NodeSpec:
     required: bool = False   # the graph ends when a required node exits
     environment: dict[str, str | None] = field(default_factory=dict)   # for this process (None: unset)
 
+    def enclave(self, namespace: str) -> str:
+        """The node's SROS2 enclave, ``/<namespace>/<name>`` (security/policy.xml; ignored without security)."""
+        return '/'.join(['', *filter(None, [namespace.strip('/'), self.name])])
+
     def ros_arguments(self, namespace: str) -> list[str]:
         """The command-line arguments ``ros2 run`` / launch_ros would pass."""
         args = list(self.arguments) + ['--ros-args', '-r', f'__node:={self.name}']
         if namespace:
             args += ['-r', f'__ns:=/{namespace.strip("/")}']
+        args += ['--enclave', self.enclave(namespace)]
         for f in self.param_files:
             args += ['--params-file', f]
         for key, value in self.parameters.items():

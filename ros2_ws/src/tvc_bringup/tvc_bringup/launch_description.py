@@ -59,7 +59,8 @@ def generate(kind: str):
             node = Node(package=spec.package, executable=spec.executable, name=spec.name,
                         namespace=opts.namespace, output='screen',
                         parameters=[*spec.param_files, spec.parameters],
-                        remappings=spec.remappings, arguments=spec.arguments)
+                        remappings=spec.remappings, arguments=spec.arguments,
+                        ros_arguments=['--enclave', spec.enclave(opts.namespace)])
             actions.append(node)
             if spec.required:
                 actions.append(RegisterEventHandler(OnProcessExit(
