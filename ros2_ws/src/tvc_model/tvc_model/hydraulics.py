@@ -89,6 +89,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .params import Friction, Platform
+from .seal_leakage import SealLeakage
 
 
 def friction_force(speed, friction: Friction):
@@ -226,6 +227,7 @@ class ValveHydraulics:
         self._factor = h.port_area_factor
         self._leak = h.leakage_area
         self._dp_t2 = h.transition_pressure ** 2
+        self.seal = SealLeakage(platform)
 
     # -- orifice areas -------------------------------------------------------------------
     def areas(self, theta_v: float) -> tuple[float, float]:
@@ -330,10 +332,14 @@ class ValveHydraulics:
             Pa s/m (zero where the floor is active).
         """
         ps, pt = (self.supply if supply is None else supply), self.tank
-        p_a, dpa = _chamber_pressure(a_open, a_close, self.area_a * speed / self.k, ps, pt)
-        dpa *= self.area_a / self.k
+        c_a, c_b = self.area_a * speed / self.k, -self.area_b * speed / self.k
+        p_a, dpa = _chamber_pressure(a_open, a_close, c_a, ps, pt)
         # chamber B: fed by A12 from supply, drained by A23 to tank; inflow = -A_c v
-        p_b, dpb = _chamber_pressure(a_close, a_open, -self.area_b * speed / self.k, ps, pt)
+        p_b, dpb = _chamber_pressure(a_close, a_open, c_b, ps, pt)
+        # above the seals' rating, their leakage bounds the peak (tvc_model.seal_leakage)
+        p_a, dpa = self.seal.bound(a_open, a_close, c_a, ps, pt, self.k, p_a, dpa)
+        p_b, dpb = self.seal.bound(a_close, a_open, c_b, ps, pt, self.k, p_b, dpb)
+        dpa *= self.area_a / self.k
         dpb *= -self.area_b / self.k
         if p_a < self.vapour:
             p_a, dpa = self.vapour, 0.0

@@ -13,7 +13,7 @@ enum {
     P_KSTOP = P_LMAX + 2, P_CSTOP, P_BETA, P_V0, P_AE, P_AC, P_STROKE,
     P_PS, P_PT, P_PVAP, P_K, P_RSPOOL, P_RPORT, P_UARC, P_FACTOR, P_LEAK, P_NULL, P_DPT2,
     P_FC, P_DFS, P_INVVS, P_INVVD, P_BVISC, P_ACTUATED, P_COMPRESSIBLE,
-    P_SUPPLY, P_Q0, P_GPUMP, P_GRELIEF, P_PCRACK, P_RLINE, P_CSUPPLY, P_SEAL, P_COUNT
+    P_SUPPLY, P_Q0, P_GPUMP, P_GRELIEF, P_PCRACK, P_RLINE, P_CSUPPLY, P_SEAL, P_SEALG, P_COUNT
 };
 enum { S_Q = 0, S_QD = 2, S_P = 4, S_QM = 8, S_QDM = 10, S_PM = 12, S_HM = 16, S_VALID = 17,
        S_QDD = 18, S_PS = 20, S_PSM = 21, S_PEAK = 22, S_OVER = 26, S_COUNT = 30 };
@@ -193,6 +193,32 @@ static void chamber(double a_in, double a_out, double c, double p_hi, double p_l
     *dpdc = den > 0.0 ? -2.0 * x * y / den : 0.0;
 }
 
+/* ValveHydraulics.pressures_and_slopes: chamber() with the seals' leakage above their
+ * rating (tvc_model.seal_leakage.SealLeakage.bound) */
+static void chamber_seal(const double *P, double a_in, double a_out, double c, double p_hi, double p_lo,
+                         double *p, double *dpdc)
+{
+    chamber(a_in, a_out, c, p_hi, p_lo, p, dpdc);
+    double onset = P[P_SEAL], gk = P[P_SEALG] / P[P_K];
+    if (*p <= onset || P[P_SEALG] <= 0.0) return;
+    double lo = onset, hi = *p, x = 0.5 * (lo + hi), r = 0.0, dr = -1.0;
+#define RESID(xx) do { double h_ = p_hi - (xx), l_ = (xx) - p_lo; \
+        r = a_in * copysign(sqrt(fabs(h_)), h_) - a_out * copysign(sqrt(fabs(l_)), l_) - gk * ((xx) - onset) - c; \
+        dr = -0.5 * a_in / sqrt(fmax(fabs(h_), 1e-300)) - 0.5 * a_out / sqrt(fmax(fabs(l_), 1e-300)) - gk; } while (0)
+    for (int it = 0; it < 100; ++it) {
+        RESID(x);
+        if (r > 0.0) lo = x; else hi = x;
+        double nx = x - r / dr;
+        if (!(lo < nx && nx < hi)) nx = 0.5 * (lo + hi);
+        if (fabs(nx - x) <= 1e-12 * (1.0 + fabs(x))) { x = nx; break; }
+        x = nx;
+    }
+    RESID(x);
+#undef RESID
+    *p = x;
+    *dpdc = 1.0 / dr;
+}
+
 static void friction(const double *P, double v, double *f, double *df)
 {
     double x = v * P[P_INVVS], e = exp(-x * x);
@@ -228,10 +254,12 @@ static void flow(const double *P, double a, double dp, double *q, double *s)
 static void chamber_c(const double *P, double ps, double base, double cb, double a_in, double a_out,
                       double demand, double d_demand, double guess, double *pout, double *dpdv)
 {
-    double pt = P[P_PT];
+    double pt = P[P_PT], onset = P[P_SEAL], gs = P[P_SEALG];
 #define RESID(xx, rr, dd) do { double q1, s1, q2, s2; flow(P, a_in, ps - (xx), &q1, &s1); \
-        flow(P, a_out, (xx) - pt, &q2, &s2); rr = (xx) - base - cb * (q1 - q2 + demand); \
-        dd = 1.0 + cb * (s1 + s2); } while (0)
+        flow(P, a_out, (xx) - pt, &q2, &s2); \
+        double q3 = ((xx) > onset && gs > 0.0) ? gs * ((xx) - onset) : 0.0, s3 = q3 > 0.0 ? gs : 0.0; \
+        rr = (xx) - base - cb * (q1 - q2 - q3 + demand); \
+        dd = 1.0 + cb * (s1 + s2 + s3); } while (0)
     /* Newton from the guess inside a bracket [lo, hi] that shrinks with each
      * residual's sign (hi starts open); bisection whenever a step leaves it;
      * the vapour floor is tested only when a step heads below it */
@@ -307,9 +335,9 @@ static void solve(const double *P, const Terms *T, const double *qdb, const doub
                 d[i] = ae * dpa - acc * dpb - dff + dsv + bh * dsl;
             } else {
                 double kk = P[P_K], pa, pbb, dpa, dpb;
-                chamber(ao[i], ac[i], ae * v / kk, ps, P[P_PT], &pa, &dpa);
+                chamber_seal(P, ao[i], ac[i], ae * v / kk, ps, P[P_PT], &pa, &dpa);
                 dpa *= ae / kk;
-                chamber(ac[i], ao[i], -acc * v / kk, ps, P[P_PT], &pbb, &dpb);
+                chamber_seal(P, ac[i], ao[i], -acc * v / kk, ps, P[P_PT], &pbb, &dpb);
                 dpb *= -acc / kk;
                 if (pa < P[P_PVAP]) { pa = P[P_PVAP]; dpa = 0.0; }
                 if (pbb < P[P_PVAP]) { pbb = P[P_PVAP]; dpb = 0.0; }
@@ -428,8 +456,8 @@ void tvc_outputs(const double *P, const double *S, const double *th, double *out
         } else {
             double ao, ac, d1, d2, kk = P[P_K];
             areas(P, th[i], &ao, &ac);
-            chamber(ao, ac, P[P_AE] * v / kk, S[S_PS], P[P_PT], &pa[i], &d1);
-            chamber(ac, ao, -P[P_AC] * v / kk, S[S_PS], P[P_PT], &pbb[i], &d2);
+            chamber_seal(P, ao, ac, P[P_AE] * v / kk, S[S_PS], P[P_PT], &pa[i], &d1);
+            chamber_seal(P, ac, ao, -P[P_AC] * v / kk, S[S_PS], P[P_PT], &pbb[i], &d2);
             if (pa[i] < P[P_PVAP]) pa[i] = P[P_PVAP];
             if (pbb[i] < P[P_PVAP]) pbb[i] = P[P_PVAP];
         }

@@ -19,7 +19,8 @@ Cd sqrt(2/rho), spool radius, port radius, underlap arc, port area factor,
 leakage area, null offset, transition pressure^2, F_C, F_S - F_C, 1/v_S,
 1/v_delta, viscous, actuated, compressible, supply on, Q_0, G_pump, G_relief,
 relief cracking pressure, line resistance, line compliance, seal limit
-(:class:`tvc_model.supply.SupplyUnit`).  State array (``tvc_layout(1)``):
+(:class:`tvc_model.supply.SupplyUnit`), seal leakage conductance
+(:class:`tvc_model.seal_leakage.SealLeakage`).  State array (``tvc_layout(1)``):
 q[2], qd[2], p[4], previous q[2], qd[2], p[4], previous step, history valid,
 qdd[2], p_s, previous p_s, chamber peaks over the call[4], time above the seal
 limit over the call[4].  ``tvc_terms`` fills 45 doubles: M[2x2], bias[2], J_l[2x2], lengths[2],

@@ -267,7 +267,7 @@ class PlantModel:
              f.coulomb, f.static - f.coulomb, 1.0 / f.stribeck_velocity, 1.0 / f.smoothing_velocity,
              f.viscous, 1.0 if self.actuated else 0.0, 1.0 if self.fluid == 'compressible' else 0.0,
              1.0 if self._supply_on else 0.0, su.q0, su.g_pump, su.g_relief, su.p_crack,
-             su.r_line, su.compliance, self.seal_limit]])
+             su.r_line, su.compliance, self.seal_limit, valve.seal.conductance]])
         if values.size != self._lib.tvc_layout(0):
             raise RuntimeError('compiled plant step has a different parameter layout')
         return np.ascontiguousarray(values, dtype=float)
@@ -542,10 +542,11 @@ class PlantModel:
                  d_demand: float, guess: float, ps: float) -> tuple[float, float]:
         """Implicit compressible chamber pressure of one step and its speed slope.
 
-        Solves ``r(p) = p - base - cb (q(a_in, p_S - p) - q(a_out, p - p_T) + D) = 0``
+        Solves ``r(p) = p - base - cb (q(a_in, p_S - p) - q(a_out, p - p_T) - Q_seal(p) + D) = 0``
         (``cb = b h beta / V``, ``D`` the piston's volume-rate term, ``-A_e v`` for
-        A and ``+A_c v`` for B) by Newton's method safeguarded with bisection; the
-        root is unique because ``r`` rises monotonically.  Below the vapour
+        A and ``+A_c v`` for B, ``Q_seal`` the seals' leakage above their rating,
+        :mod:`tvc_model.seal_leakage`) by Newton's method safeguarded with
+        bisection; the root is unique because ``r`` rises monotonically.  Below the vapour
         pressure the chamber is held at it (cavitation).
 
         Returns
@@ -557,11 +558,13 @@ class PlantModel:
         """
         valve = self.valve
         pt = valve.tank
+        seal = valve.seal
 
         def residual(x: float) -> tuple[float, float]:
             q1, s1 = valve.regularized_flow(a_in, ps - x)
             q2, s2 = valve.regularized_flow(a_out, x - pt)
-            return x - base - cb * (q1 - q2 + demand), 1.0 + cb * (s1 + s2)
+            q3, s3 = seal.flow(x)
+            return x - base - cb * (q1 - q2 - q3 + demand), 1.0 + cb * (s1 + s2 + s3)
 
         x, cavitating = _monotone_root(residual, guess, valve.vapour)
         if cavitating:
