@@ -46,7 +46,8 @@ also holds the IMU filter's `attitude/estimate` and `imu/estimate` beside the en
 ## The thesis's findings on these bags
 
 `tools/ros2run tvc_bringup findings bags` (the plant with the pump supply, relief valves and
-supply line, the MPU-6050 low-pass filter, encoders as built):
+supply line, the seals' leakage above their 30 bar rating, the MPU-6050 low-pass filter,
+encoders as built):
 
 ```"""
 
@@ -60,32 +61,41 @@ model change at a time:
 
 | variant | P max error | PI max error | PI vs P | 10 deg step overshoot (P) |
 |---|---|---|---|---|
-| nominal (pump supply, f = 0.2) | 0.86 deg | 0.98 deg | -13 % | 1.23 mm |
-| constant 15 bar supply | 0.88 deg | 1.05 deg | -19 % | 1.39 mm |
+| nominal (pump supply, seal leakage, f = 0.2) | 0.82 deg | 1.13 deg | -38 % | 1.23 mm |
+| constant 15 bar supply | 0.89 deg | 1.08 deg | -22 % | 1.39 mm |
 | loop on the true angles (no 0.18 deg counts) | 0.76 deg | 0.50 deg | +34 % | 1.27 mm |
-| metering factor 0.15 | 1.00 deg | 0.79 deg | +22 % | 0.57 mm |
-| metering factor 0.4 (leakage x2) | 2.02 deg | 3.46 deg | -71 % | 4.22 mm |
+| metering factor 0.15 | 1.00 deg | 0.79 deg | +22 % | 0.56 mm |
+| metering factor 0.4 (leakage x2) | 2.28 deg | 3.61 deg | -59 % | 4.46 mm |
 | friction x2 | 0.88 deg | 0.99 deg | -12 % | 1.22 mm |
-| compressible oil | 0.90 deg | 1.39 deg | -54 % | 1.19 mm |
+| compressible oil | 0.90 deg | 1.21 deg | -35 % | 1.19 mm |
+
+The fitted model is the nominal one on these bags: they are simulated with platform.yaml, and
+`tools/ros2run tvc_bringup identify bags/identify_steps_gimbaled bags/identify_chirp_gimbaled -o DIR`
+gives it back (FITTED), so the findings above are those of the fitted model.  On a rig's bags the
+same command gives the overlay to run this table's loop with (`bench_bringup_findings_model.py`
+takes the platform from `load_platform()`: point `platform_file` at the overlay).
 
 * PI against P (thesis: about 30 % smaller maximum error): the encoders' 0.18 deg counts
   (0.6 mm of actuator length) put the loop at the edge of a limit cycle, which the integral
-  feeds; on the true angles the PI is 34 % better, as in the thesis.  The supply model and the
-  friction do not change this.  A lower valve gain (metering factor 0.15) also gives the PI its
+  feeds; on the true angles the PI is 34 % better, as in the thesis.  The supply model, the
+  seals' leakage and the friction do not change this.  A lower valve gain (metering factor 0.15) also gives the PI its
   advantage (22 %) with the encoders.
 * The overshoot at kp = 1e5 (thesis: none, fig. 5.4): it comes from the valve's gain at large
   openings with one period of delay; it does not depend on the supply, the sensing, friction
-  (x8 still leaves 1.07 mm) or the oil model, and falls with the metering factor (0.57 mm at
+  (x8 still leaves 1.07 mm) or the oil model, and falls with the metering factor (0.56 mm at
   0.15, 0.03 mm at 0.1) or the gain (none at kp = 5e4).  Both findings point to a metering
   factor below 0.2 on the thesis's rig; the two pumps' delivery does not favour 0.4, which makes
-  the P loop chatter (2.0 deg, 4.2 mm).  Fitting the rig's bags (`identify`) settles it.
+  the P loop chatter (2.3 deg, 4.5 mm).  Fitting the rig's bags (`identify`) settles it.
 * Where the largest circle error falls (thesis: near the actuators' minimum length, fig. 6.14):
-  in none of the variants; the largest error falls with both actuators 28-70 mm above their
+  in none of the variants; the largest error falls with both actuators 26-70 mm above their
   minimum (mid-stroke is 50 mm).
-* Chamber pressures: meter-out braking of the load on the rod side takes the chambers far
-  above the 30 bar seal limit on the load-2 15 deg circle (the plant's seal monitor, every
-  integration step), and briefly (a few ms near 38 bar) at valve reversals on the load-1
-  circle; the transducers (0-250 psi, 17.2 bar) saturate there and hide it.
+* Chamber pressures: meter-out braking at full-opening valve reversals (the spool crossing its
+  null while the load still moves) takes the chambers past the 30 bar seal rating on the load-2
+  15 deg circle and for a few ms on the load-1 circles (the plant's seal monitor, every
+  integration step); the seals' leakage above the rating (`tvc_model/seal_leakage.py`, the only
+  limit the thesis names: app. B has no cross-port relief) holds them to about 33 bar, where
+  without it the load-2 circle reached 124 bar.  The transducers (0-250 psi, 17.2 bar) saturate
+  there and hide it.
 """
 
 
@@ -100,8 +110,10 @@ percentile 0.335 deg, 23 % and 42 % below the model-based controller.  It is bes
 plants, and 91 % of the pairs of controllers are ordered on each plant as the medians order
 them: the top and bottom of the ranking hold, model-based against computed torque (medians
 0.317, 0.337 deg) and P against P with gravity compensation swap from plant to plant.  Gravity
-compensation alone does not help on the circle (P's error is lag, not droop); P and PI take the
-chambers to 40 and 82 bar (p95) at valve reversals, the speed-feedforward laws stay under 21 bar.
+compensation alone does not help on the circle (P's error is lag, not droop).  At valve reversals
+P and PI take the chambers to the 30 bar seal rating, where the seals' leakage holds them (30.4
+and 30.5 bar on the nominal plant, offline loop); the speed-feedforward laws stay below it (24 to
+29 bar).
 """
 
 

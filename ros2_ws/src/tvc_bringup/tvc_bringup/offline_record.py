@@ -5,7 +5,8 @@ function of time (:mod:`tvc_control.excitation`) is planned frame by frame
 (drive limits), integrated by :class:`tvc_sim.plant_model.PlantModel`, read
 by :class:`tvc_sim.sensors.SensorModel` (noise, bias, quantization, DLPF) and
 written with the project's bag writer on the graph's topics and stamps
-(``/tvc/valves/command`` answering each sensor set, ``/tvc/gimbal/joint_states``,
+(``/tvc/valves/command`` answering each sensor set, ``/tvc/gimbal/joint_states``
+on the gimbal, ``/tvc/imu/lower/data_raw`` and ``/tvc/imu/upper/data_raw``,
 ``/tvc/actuators/state``, ``/tvc/sim/ground_truth``), so the identification
 reads them through the same path as a bag from the graph or the rig.
 """
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 from tvc_interfaces.msg import ActuatorState, GroundTruth, SpoolProfile, ValveCommand
 
@@ -23,6 +25,7 @@ from tvc_bags.cdr import encode
 from tvc_bags.writer import BagWriter
 from tvc_model.params import Platform
 from tvc_model.stepper import StepperPlanner
+from tvc_runtime.hardware_messages import TOPICS, HardwareMessages
 from tvc_sim.plant_model import PlantModel
 from tvc_sim.sensors import SensorModel
 
@@ -36,7 +39,7 @@ def _stamp(msg, ns: int):
 
 def record_run(path: str | Path, platform: Platform, target: Callable[[float], np.ndarray],
                duration: float, load: str = 'load1', fluid: str = 'incompressible', seed: int = 0,
-               supply: str = 'pump') -> Path:
+               supply: str = 'pump', joint: str = 'gimbaled') -> Path:
     """Simulate ``duration`` s of open-loop valve targets ``target(t)`` (rad, shape (2,)) into a bag.
 
     Parameters
@@ -49,30 +52,39 @@ def record_run(path: str | Path, platform: Platform, target: Callable[[float], n
         Spool targets of both valves at each frame, rad.
     duration : float
         s.
-    load, fluid, supply : str
-        Plant options; the joint is gimbaled (encoders).
+    load, fluid, supply, joint : str
+        Plant options; encoders are recorded on the gimbaled joint only.
     seed : int
         Sensor noise and bias seed.
     """
     period = platform.daq.period
     period_ns = int(round(period * 1e9))
-    plant = PlantModel(platform, 'gimbaled', load, fluid, supply=supply)
-    sensors = SensorModel(platform, seed, 'gimbaled')
+    plant = PlantModel(platform, joint, load, fluid, supply=supply)
+    sensors = SensorModel(platform, seed, joint)
     planners = [StepperPlanner(platform.valve) for _ in range(2)]
+    gimbaled = joint == 'gimbaled'
+    imu_msgs = HardwareMessages(0.0, 0.0)
     path = Path(path)
     with BagWriter(path) as w:
-        for topic, ty in (('valves/command', 'tvc_interfaces/msg/ValveCommand'),
-                          ('gimbal/joint_states', 'sensor_msgs/msg/JointState'),
-                          ('actuators/state', 'tvc_interfaces/msg/ActuatorState'),
-                          ('sim/ground_truth', 'tvc_interfaces/msg/GroundTruth')):
+        topics = [('valves/command', 'tvc_interfaces/msg/ValveCommand'),
+                  ('actuators/state', 'tvc_interfaces/msg/ActuatorState'),
+                  ('sim/ground_truth', 'tvc_interfaces/msg/GroundTruth')]
+        topics += [(TOPICS[key][1], 'sensor_msgs/msg/Imu') for key in ('lower', 'upper')]
+        if gimbaled:
+            topics.append(('gimbal/joint_states', 'sensor_msgs/msg/JointState'))
+        for topic, ty in topics:
             w.add_topic(f'{NS}/{topic}', ty)
         for k in range(int(round(duration / period)) + 1):
             ns = k * period_ns
             s = plant.state
             r = sensors.read(s)
-            js = _stamp(JointState(name=['gimbal_alpha_joint', 'gimbal_beta_joint'],
-                                   position=[float(x) for x in r.encoder_angles]), ns)
-            w.write(f'{NS}/gimbal/joint_states', encode('sensor_msgs/msg/JointState', js), ns)
+            if gimbaled:
+                js = _stamp(JointState(name=['gimbal_alpha_joint', 'gimbal_beta_joint'],
+                                       position=[float(x) for x in r.encoder_angles]), ns)
+                w.write(f'{NS}/gimbal/joint_states', encode('sensor_msgs/msg/JointState', js), ns)
+            for key, reading in r.imu.items():
+                m = imu_msgs.imu(key, Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9), reading.gyro, reading.accel)
+                w.write(f'{NS}/{TOPICS[key][1]}', encode('sensor_msgs/msg/Imu', m), ns)
             st = _stamp(ActuatorState(pressure_a=[float(x) for x in r.pressure_a],
                                       pressure_b=[float(x) for x in r.pressure_b],
                                       supply_pressure=float(r.supply_pressure),

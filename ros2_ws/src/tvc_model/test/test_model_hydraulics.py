@@ -65,10 +65,13 @@ def test_null_flow_angle_near_thesis(platform, valve):
 @pytest.mark.parametrize('theta_deg', [-14.4, -5.0, -0.5, 0.0, 0.3, 3.0, 14.4])
 @pytest.mark.parametrize('speed', [-0.3, -0.05, -1e-4, 0.0, 2e-3, 0.08, 0.4])
 def test_incompressible_pressures_satisfy_continuity(valve, theta_deg, speed):
-    """The closed-form pressures give Q_a = A_e v and Q_b = A_c v through eq. 4.2 (unless cavitating)."""
+    """The pressures give Q_a = A_e v and Q_b = A_c v through eq. 4.2 (unless cavitating), with the
+    seals' leakage above their rating (tvc_model.seal_leakage) taken out of each chamber."""
     th = theta_deg * DEG
     p_a, p_b = valve.incompressible_pressures(th, speed)
     q_a, q_b = valve.chamber_flows(th, p_a, p_b)
+    q_a -= valve.seal.flow(p_a)[0]
+    q_b += valve.seal.flow(p_b)[0]
     scale = 1e-9 + 1e-9 * abs(speed)
     if p_a > valve.vapour:
         assert q_a == pytest.approx(valve.area_a * speed, abs=scale)
@@ -82,14 +85,16 @@ def test_incompressible_pressures_satisfy_continuity(valve, theta_deg, speed):
 
 
 def test_pressures_match_a_numerical_root(valve):
-    """Against brentq on eq. 4.2-4.6 directly, including beyond supply and below tank."""
+    """Against brentq on eq. 4.2-4.6 directly (with the seals' leakage above their rating),
+    including beyond supply and below tank."""
     rng = np.random.default_rng(3)
+    seal = valve.seal.flow
     for _ in range(200):
         th = rng.uniform(-0.25, 0.25)
         v = rng.uniform(-0.4, 0.4)
         p_a, p_b = valve.incompressible_pressures(th, v)
-        for p, flow, demand in ((p_a, lambda x: valve.chamber_flows(th, x, 0.0)[0], valve.area_a * v),
-                                (p_b, lambda x: valve.chamber_flows(th, 0.0, x)[1], valve.area_b * v)):
+        for p, flow, demand in ((p_a, lambda x: valve.chamber_flows(th, x, 0.0)[0] - seal(x)[0], valve.area_a * v),
+                                (p_b, lambda x: valve.chamber_flows(th, 0.0, x)[1] + seal(x)[0], valve.area_b * v)):
             def g(x, flow=flow, demand=demand):
                 return flow(x) - demand
 

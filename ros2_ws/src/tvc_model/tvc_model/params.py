@@ -81,6 +81,7 @@ class Actuator:
     stroke: float = _q('m', 1e-3, 1.0)
     neutral_stroke_fraction: float = _q('1', 0.0, 1.0)
     max_pressure: float = _q('Pa', 0.0, 1e8)
+    seal_leakage_conductance: float = _q('m^3/(s Pa)', 0.0, 1e-8)
 
     @property
     def area_cap(self) -> float:
@@ -192,6 +193,8 @@ class Imu:
     dlpf_gyro_bandwidth: float = _q('Hz', 1.0, 1e4)
     dlpf_gyro_delay: float = _q('s', 0.0, 0.1)
     sample_lead: float = _q('s', 0.0, 0.01)
+    accel_bias: np.ndarray = _q('m/s^2', -10.0, 10.0, vector=6)
+    gyro_bias: np.ndarray = _q('rad/s', -1.0, 1.0, vector=6)
 
     @property
     def noise_bandwidth(self) -> float:
@@ -214,6 +217,7 @@ class Encoder:
     ppr: int = _q('1/rev', 1, 1e6)
     quadrature: int = _q('1', 1, 4)
     count_bits: int = _q('bit', 8, 64)
+    zero_offset: np.ndarray = _q('rad', -0.2, 0.2, vector=2)
 
     @property
     def resolution(self) -> float:

@@ -35,6 +35,10 @@ actuator:                            # Belton APBS032D-Z01 (app. B)
   # mid-stroke: min length = neutral length - stroke * neutral_stroke_fraction.
   neutral_stroke_fraction: 0.5
   max_pressure: 30.0e+5               # seal limit, gauge
+  # chosen (reasoning in tvc_model/seal_leakage.py): above the seal limit each
+  # chamber leaks Q = G (p - max_pressure), the pneumatic lip seals lifting off;
+  # 6.9e-5 m^3/s (the annulus at 0.1 m/s) at 5 bar over the limit.  0: no bound.
+  seal_leakage_conductance: 1.4e-10   # m^3/(s Pa)
 
 valve:                               # PDHV drive (sec. 4.2, 5.2)
   stroke: 0.25132741228718347        # 14.4 deg from null
@@ -162,10 +166,18 @@ sensors:
     # filter's 1 kHz outputs, so a reading is on average half an internal
     # period older than the frame's sample instant (PROTOCOL.md t_us).
     sample_lead: 0.5e-3              # s
+    # the rig's constant IMU biases (lower x y z, upper x y z) in S, on top of the
+    # per-run draws above: zero for the nominal model; `tvc_bringup identify`
+    # writes them into an overlay (an accelerometer's mounting tilt is part of them)
+    accel_bias: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]     # m/s^2
+    gyro_bias: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # rad/s
   encoder:                           # gimbal crosshead, Cytron B-106-23983
     ppr: 500
     quadrature: 4                    # counts per pulse period
     count_bits: 32                   # DAQ counter width (int32, app. C / CONTRACTS.md)
+    # encoder reading minus the true (alpha, beta): zero for the nominal model
+    # (the counters zeroed at the vertical); `tvc_bringup identify` fits it
+    zero_offset: [0.0, 0.0]          # rad
   pressure:                          # Sensata 100CP2-74, 62.5 psi/V
     range: 1.7236893e+6               # Pa, 250 psi full scale
     volts_at_zero: 0.5               # V

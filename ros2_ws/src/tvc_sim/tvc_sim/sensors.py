@@ -10,7 +10,9 @@
   before the frame's instant; it is stateful, so :meth:`SensorModel.read`
   is called once per DAQ frame, in order), plus
 
-  - a per-run constant bias per axis, ``N(0, bias_sigma)``, drawn at construction;
+  - a constant bias per axis: the rig's calibration ``sensors.imu.accel_bias`` /
+    ``gyro_bias`` (zero nominally; an identified overlay carries them) plus a
+    per-run ``N(0, bias_sigma)`` drawn at construction;
   - white noise per sample, ``sigma = noise_density * sqrt(ENBW)`` with
     ``ENBW = noise_bandwidth_factor * bandwidth`` (see :class:`tvc_model.params.Imu`;
     pi/2 * 50 Hz, the first-order-filter value; the 3 ms filter time constant is
@@ -19,7 +21,8 @@
   - 16-bit quantization and saturation at the full-scale range
     (:mod:`tvc_model.sensor_scaling`).
 
-* Gimbal encoders: alpha and beta quantized to 0.18 deg counts (no noise: an
+* Gimbal encoders: alpha and beta plus the encoders' zero offsets
+  ``sensors.encoder.zero_offset`` quantized to 0.18 deg counts (no noise: an
   optical incremental encoder does not miss counts at these speeds).
 * Pressure transducers (chambers A and B of both actuators, supply) through the
   10-bit ADC; the 0.3 psi quantization dominates their noise, so none is added.
@@ -124,6 +127,8 @@ class SensorModel:
         Heights of the lower and upper IMU above O, m.
     accel_bias, gyro_bias : ndarray, shape (2, 3)
         This run's constant IMU biases (row per IMU), m/s^2 and rad/s.
+    encoder_offset : ndarray, shape (2,)
+        Encoder reading minus the true (alpha, beta), rad.
     """
 
     def __init__(self, platform: Platform, seed: int, joint: str, dlpf: bool = True):
@@ -135,8 +140,11 @@ class SensorModel:
         g = platform.geometry
         self.heights = np.array([g.imu_lower_height, g.imu_upper_height])
         self._rng = np.random.default_rng(seed)
-        self.accel_bias = self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3))
-        self.gyro_bias = self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3))
+        self.accel_bias = (np.reshape(s.imu.accel_bias, (2, 3))
+                           + self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3)))
+        self.gyro_bias = (np.reshape(s.imu.gyro_bias, (2, 3))
+                          + self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3)))
+        self.encoder_offset = np.array(s.encoder.zero_offset, dtype=float)
         period, lead = platform.daq.period, s.imu.sample_lead
         self._filters = (None if not dlpf else (
             FrameLowPass(s.imu.dlpf_accel_bandwidth, s.imu.dlpf_accel_delay, period, lead, 6),
@@ -146,6 +154,23 @@ class SensorModel:
         """Noise-free readings in S of both IMUs: specific forces (2, 3), m/s^2, one row per
         ``IMU_NAMES`` entry (lower, upper), and the angular rate (3,), rad/s, the same for both."""
         return self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
+
+    def imu_signals(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """Noise- and bias-free IMU signals at ``state`` after the DLPF (when on).
+
+        Stateful like :meth:`read` (the filter): call once per DAQ frame, in order.
+
+        Returns
+        -------
+        specific_force, angular_rate : ndarray, shape (2, 3)
+            One row per ``IMU_NAMES`` entry, in S, m/s^2 and rad/s.
+        """
+        forces, rate = self.ideal_imu(state)
+        rates = np.vstack([rate, rate])
+        if self._filters is not None:
+            forces = self._filters[0](forces.ravel()).reshape(2, 3)
+            rates = self._filters[1](rates.ravel()).reshape(2, 3)
+        return forces, rates
 
     def read(self, state) -> SensorReading:
         """Sample every sensor at ``state``.
@@ -162,17 +187,13 @@ class SensorModel:
         """
         sc = self.scaling
         imu = {}
-        forces, rate = self.ideal_imu(state)
-        rates = np.vstack([rate, rate])
-        if self._filters is not None:
-            forces = self._filters[0](forces.ravel()).reshape(2, 3)
-            rates = self._filters[1](rates.ravel()).reshape(2, 3)
+        forces, rates = self.imu_signals(state)
         for i, name in enumerate(IMU_NAMES):
             f = forces[i] + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
             w = rates[i] + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
             ac, gc = sc.accel.to_counts(f), sc.gyro.to_counts(w)
             imu[name] = ImuReading(ac, gc, sc.accel.to_si(ac), sc.gyro.to_si(gc))
-        enc = sc.encoder.to_counts(np.array([state.alpha, state.beta], dtype=float))
+        enc = sc.encoder.to_counts(np.array([state.alpha, state.beta], dtype=float) + self.encoder_offset)
         adc = sc.pressures_to_adc(state.pressure_a, state.pressure_b, float(state.supply_pressure))
         pa, pb, ps = sc.adc_to_pressures(adc)
         force = np.asarray(state.forces, dtype=float) + self._rng.normal(
