@@ -71,7 +71,11 @@ model change at a time:
 
 The fitted model is the nominal one on these bags: they are simulated with platform.yaml, and
 `tools/ros2run tvc_bringup identify bags/identify_steps_gimbaled bags/identify_chirp_gimbaled -o DIR`
-gives it back (FITTED), so the findings above are those of the fitted model.  On a rig's bags the
+gives it back: metering factor 0.19999 (nominal 0.2), leakage 9.111e-8 m^2 (9.1185e-8), static,
+Coulomb and viscous friction and Stribeck velocity within 2 %, no-load null -0.0799 deg (the
+thesis's -0.08), transducer offsets within 0.005 bar, encoder offsets +0.04 and -0.08 deg (the
+bags have none: under half a 0.18 deg count, where the intervals, which take the quantized
+residuals as independent, are too narrow).  So the findings above are those of the fitted model.  On a rig's bags the
 same command gives the overlay to run this table's loop with (`bench_bringup_findings_model.py`
 takes the platform from `load_platform()`: point `platform_file` at the overlay).
 

@@ -11,11 +11,11 @@ metering factor and the leakage, 15 % for friction); a bias or a volume lies
 within twice its 95 % interval of the truth (the intervals come from the Fisher
 information of independent residuals, and the encoder quantization and the
 IMU's low-pass filter correlate them), and each interval is itself bounded, so
-that the test cannot pass by an interval that says nothing: the bounds are
-what the Fisher information gives on these 8 s records, with a factor of
-about two of margin (gyro bias 0.02 deg/s, accelerometer bias 0.05 m/s^2 on
-the gimbal where the encoders fix the attitude, encoder offset 0.3 deg, dead
-volume 40 %).
+that the test cannot pass by an interval that says nothing.  The bounds are
+what the Fisher information gives on these 8 s steps records (95 % half-widths
+0.004 deg/s for a gyro bias, 0.005 m/s^2 for an accelerometer bias, 0.02 deg
+for an encoder offset, 9 % for the dead volume), with a factor of about two
+of margin: 0.01 deg/s, 0.01 m/s^2, 0.05 deg and 20 %.
 """
 
 import math
@@ -56,7 +56,9 @@ def gimbaled(tmp_path_factory):
                                 ENCODER_OFFSETS[0]: math.radians(0.6), ENCODER_OFFSETS[1]: math.radians(-0.4)})
     rig = with_sensor_biases(rig, accel_bias=ACCEL_BIAS, gyro_bias=GYRO_BIAS)
     record, biases = _record(tmp_path_factory, 'gimbaled', rig, 'gimbaled', 'compressible', 3)
-    return rig, record, biases, identify([record], NOMINAL, 'load1', 'compressible')
+    # friction stays nominal in this rig: it is fitted in test_bringup_identification
+    names = ('port_area_factor', 'leakage_area', 'bulk_modulus', 'dead_volume') + ENCODER_OFFSETS
+    return rig, record, biases, identify([record], NOMINAL, 'load1', 'compressible', names)
 
 
 def test_gimbaled_rig_encoder_offsets_imu_biases_and_volumes(gimbaled):
@@ -68,14 +70,14 @@ def test_gimbaled_rig_encoder_offsets_imu_biases_and_volumes(gimbaled):
     assert fit.values['bulk_modulus'] == pytest.approx(truth['bulk_modulus'], rel=0.15)
     for n in ENCODER_OFFSETS:
         lo, hi = fit.interval[n]
-        _within_interval(fit.values[n], truth[n], 0.5 * (hi - lo), math.radians(0.3), n)
+        _within_interval(fit.values[n], truth[n], 0.5 * (hi - lo), math.radians(0.05), n)
     lo, hi = fit.interval['dead_volume']
     _within_interval(math.log(fit.values['dead_volume']), math.log(truth['dead_volume']),
-                     0.5 * math.log(hi / lo), math.log(1.4), 'dead_volume')
+                     0.5 * math.log(hi / lo), math.log(1.2), 'dead_volume')
     for c in range(6):
-        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], 0.05, f'accel bias {c}')
+        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], 0.01, f'accel bias {c}')
     for c in range(6, 12):
-        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], math.radians(0.02), f'gyro bias {c}')
+        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], math.radians(0.01), f'gyro bias {c}')
 
 
 def test_the_overlay_carries_the_sensor_calibration(gimbaled, tmp_path):
@@ -106,11 +108,11 @@ def test_homokinetic_rig_is_identified_from_its_imus(homokinetic):
     for n in ('friction_static', 'friction_coulomb', 'friction_viscous', 'stribeck_velocity'):
         assert fit.values[n] == pytest.approx(truth[n], rel=0.15), (n, fit.values[n], truth[n])
     for c in range(6, 12):
-        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], math.radians(0.02), f'gyro bias {c}')
-    # the accelerometer bias and the initial tilt are nearly one signal: the interval says so,
-    # and the truth is inside it
+        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], math.radians(0.01), f'gyro bias {c}')
+    # with no encoder, the accelerometer bias and the initial tilt are nearly one signal; the
+    # dynamics (gravity's moment under the steps) still separate them to the same 0.01 m/s^2
     for c in range(6):
-        assert abs(fit.imu_biases[c] - biases[c]) <= 2.0 * fit.imu_biases_ci[c], c
+        _within_interval(fit.imu_biases[c], biases[c], fit.imu_biases_ci[c], 0.01, f'accel bias {c}')
     assert fit.rms_after['gyro_deg_s'] < fit.rms_before['gyro_deg_s']
 
 

@@ -48,11 +48,14 @@ it (its finite-difference gradient).  What the intervals show:
   interval includes the initial attitude's (homokinetic) or the encoder
   offset's (gimbaled).
 * The encoder offsets are seen only through what the absolute attitude does
-  to the dynamics (gravity's moment, the lever arms), so their interval is a
-  fraction of a degree where the excitation moves the table, not of a count.
+  to the dynamics (gravity's moment, the lever arms, the chamber pressures
+  that hold the table): +-0.02 deg on the steps record (8 s), a tenth of a
+  count.
 * The intervals assume independent residuals; the encoder quantization and
   the low-pass filter make them correlated, so they understate the error
-  (the tests allow twice the interval).
+  (the tests allow twice the interval): on the simulation graph's nominal
+  identify_steps and identify_chirp bags, which have no encoder offset, the
+  fit gives +0.04 and -0.08 deg, two and four half-widths away.
 
 Excitation matters: on the simulation graph's nominal bags the steps or chirp
 record alone, a closed-loop circle, or the three identify_* records together
@@ -407,9 +410,8 @@ class _Problem:
         self.nominal = nominal_values(platform, self.names)
         res = platform.sensors.encoder.resolution
         self.angle_scale = res / math.sqrt(12.0)
-        sc, imu = SensorScaling(platform), platform.sensors.imu
-        self.imu_scale = np.repeat([math.hypot(imu.accel_noise_sigma, sc.accel.lsb / math.sqrt(12.0)),
-                                    math.hypot(imu.gyro_noise_sigma, sc.gyro.lsb / math.sqrt(12.0))], 6)
+        accel_var, gyro_var = SensorScaling(platform).imu_variances()
+        self.imu_scale = np.repeat([math.sqrt(accel_var), math.sqrt(gyro_var)], 6)
         # x: log-multipliers, encoder offsets in counts, each record's initial attitude in
         # INITIAL_TILT_SCALE (a nuisance: the first reading is a quantized or biased one)
         self.scale = np.array([1.0 if n in PARAMETERS else res for n in self.names]

@@ -24,6 +24,7 @@ from tvc_interfaces.msg import ActuatorState, GroundTruth, SpoolProfile, ValveCo
 from tvc_bags.cdr import encode
 from tvc_bags.writer import BagWriter
 from tvc_model.params import Platform
+from tvc_model.sensor_scaling import SensorScaling
 from tvc_model.stepper import StepperPlanner
 from tvc_runtime.hardware_messages import TOPICS, HardwareMessages
 from tvc_sim.plant_model import PlantModel
@@ -63,7 +64,7 @@ def record_run(path: str | Path, platform: Platform, target: Callable[[float], n
     sensors = SensorModel(platform, seed, joint)
     planners = [StepperPlanner(platform.valve) for _ in range(2)]
     gimbaled = joint == 'gimbaled'
-    imu_msgs = HardwareMessages(0.0, 0.0)
+    imu_msgs = HardwareMessages(*SensorScaling(platform).imu_variances())
     path = Path(path)
     with BagWriter(path) as w:
         topics = [('valves/command', 'tvc_interfaces/msg/ValveCommand'),
