@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from tvc_control import excitation
-from tvc_bringup.identification import identify, nominal_values, read_record, with_values, write_overlay
+from tvc_bringup.identification import (INCOMPRESSIBLE, identify, nominal_values, read_record, with_values,
+                                        write_overlay)
 from tvc_bringup.offline_loop import closed_loop
 from tvc_bringup.offline_record import record_run
 from tvc_control.trajectories import TrajectorySpec
@@ -39,10 +40,13 @@ def fits(tmp_path_factory):
     total, target = excitation.program(('steps',), rest=0.5)
     for seed, (name, (fluid, changes)) in enumerate(CASES.items()):
         rig = with_values(NOMINAL, changes)
+        # encoders and pressures, as the gimbal's identification needs (the IMUs' biases and the
+        # encoders' offsets: test_bringup_identification_sensors)
         bag = record_run(tmp_path_factory.mktemp('rig') / name, rig, target, total, load='load1',
-                         fluid=fluid, seed=seed)
+                         fluid=fluid, seed=seed, imus=False)
         record = read_record(bag)
-        out[name] = (rig, record, identify([record], NOMINAL, 'load1', fluid))
+        names = INCOMPRESSIBLE + (('bulk_modulus',) if fluid == 'compressible' else ())
+        out[name] = (rig, record, identify([record], NOMINAL, 'load1', fluid, names))
     return out
 
 

@@ -69,6 +69,7 @@ window but the open-loop replay drifts where the feedback held it.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
@@ -336,7 +337,7 @@ def replay(platform: Platform, record: Record, load: str, fluid: str = 'incompre
         initial = record.initial_attitude(platform.sensors.encoder.zero_offset)
     plant = PlantModel(platform, record.joint, load, fluid, supply=supply)
     plant.reset(q=np.asarray(initial, dtype=float), qd=np.zeros(2))
-    sensors = SensorModel(platform, 0, record.joint) if record.imu is not None else None
+    sensors = _imu_model(platform, record.joint) if record.imu is not None else None
     n = record.t.size
     angles, pressures = np.empty((n, 2)), np.empty((n, 5))
     imu = np.empty((n, 12)) if sensors is not None else None
@@ -352,6 +353,22 @@ def replay(platform: Platform, record: Record, load: str, fluid: str = 'incompre
             plant.advance(record.t[k + 1] - record.t[k], lambda tau, k=k: record.spool(k, tau))
     rng = platform.sensors.pressure.range
     return Replay(angles, np.clip(pressures, 0.0, rng), imu)
+
+
+_IMU_MODELS: dict = {}
+
+
+def _imu_model(platform: Platform, joint: str) -> SensorModel:
+    """A fresh sensor model of ``platform`` for :meth:`SensorModel.imu_signals` (its filters at rest).
+
+    Copied from one built per geometry and IMU settings (neither is fitted): building
+    the low-pass filters takes four matrix exponentials, a copy none.
+    """
+    key = (joint, repr(platform.geometry), repr(platform.sensors.imu), repr(platform.daq))
+    proto = _IMU_MODELS.get(key)
+    if proto is None:
+        proto = _IMU_MODELS[key] = SensorModel(platform, 0, joint)
+    return copy.deepcopy(proto)
 
 
 @dataclass

@@ -40,7 +40,7 @@ def _stamp(msg, ns: int):
 
 def record_run(path: str | Path, platform: Platform, target: Callable[[float], np.ndarray],
                duration: float, load: str = 'load1', fluid: str = 'incompressible', seed: int = 0,
-               supply: str = 'pump', joint: str = 'gimbaled') -> Path:
+               supply: str = 'pump', joint: str = 'gimbaled', imus: bool = True) -> Path:
     """Simulate ``duration`` s of open-loop valve targets ``target(t)`` (rad, shape (2,)) into a bag.
 
     Parameters
@@ -57,6 +57,8 @@ def record_run(path: str | Path, platform: Platform, target: Callable[[float], n
         Plant options; encoders are recorded on the gimbaled joint only.
     seed : int
         Sensor noise and bias seed.
+    imus : bool
+        Record both IMUs' ``data_raw`` (a homokinetic run always does: it has no encoders).
     """
     period = platform.daq.period
     period_ns = int(round(period * 1e9))
@@ -70,7 +72,9 @@ def record_run(path: str | Path, platform: Platform, target: Callable[[float], n
         topics = [('valves/command', 'tvc_interfaces/msg/ValveCommand'),
                   ('actuators/state', 'tvc_interfaces/msg/ActuatorState'),
                   ('sim/ground_truth', 'tvc_interfaces/msg/GroundTruth')]
-        topics += [(TOPICS[key][1], 'sensor_msgs/msg/Imu') for key in ('lower', 'upper')]
+        imus = imus or not gimbaled
+        if imus:
+            topics += [(TOPICS[key][1], 'sensor_msgs/msg/Imu') for key in ('lower', 'upper')]
         if gimbaled:
             topics.append(('gimbal/joint_states', 'sensor_msgs/msg/JointState'))
         for topic, ty in topics:
@@ -83,7 +87,7 @@ def record_run(path: str | Path, platform: Platform, target: Callable[[float], n
                 js = _stamp(JointState(name=['gimbal_alpha_joint', 'gimbal_beta_joint'],
                                        position=[float(x) for x in r.encoder_angles]), ns)
                 w.write(f'{NS}/gimbal/joint_states', encode('sensor_msgs/msg/JointState', js), ns)
-            for key, reading in r.imu.items():
+            for key, reading in (r.imu.items() if imus else ()):
                 m = imu_msgs.imu(key, Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9), reading.gyro, reading.accel)
                 w.write(f'{NS}/{TOPICS[key][1]}', encode('sensor_msgs/msg/Imu', m), ns)
             st = _stamp(ActuatorState(pressure_a=[float(x) for x in r.pressure_a],
