@@ -75,15 +75,16 @@ gives it back: metering factor 0.19999 (nominal 0.2), leakage 9.111e-8 m^2 (9.11
 Coulomb and viscous friction and Stribeck velocity within 2 %, no-load null -0.0799 deg (the
 thesis's -0.08), transducer offsets within 0.005 bar, encoder offsets +0.04 and -0.08 deg (the
 bags have none: under half a 0.18 deg count, where the intervals, which take the quantized
-residuals as independent, are too narrow).  So the findings above are those of the fitted model.  On a rig's bags the
-same command gives the overlay to run this table's loop with (`bench_bringup_findings_model.py`
-takes the platform from `load_platform()`: point `platform_file` at the overlay).
+residuals as independent, are too narrow).  So the findings above are those of the fitted
+model.  On a rig's bags the same command gives the overlay to run this table's loop with.
 
 * PI against P (thesis: about 30 % smaller maximum error): the encoders' 0.18 deg counts
   (0.6 mm of actuator length) put the loop at the edge of a limit cycle, which the integral
-  feeds; on the true angles the PI is 34 % better, as in the thesis.  The supply model, the
-  seals' leakage and the friction do not change this.  A lower valve gain (metering factor 0.15) also gives the PI its
-  advantage (22 %) with the encoders.
+  feeds; on the true angles the PI is 34 % better, as in the thesis.  The supply model and the
+  friction do not change this; the seals' leakage deepens the PI's deficit with the encoders
+  (max error 0.86 / 0.98 deg, -13 %, with the leak's conductance at 0; 0.82 / 1.13 deg, -38 %,
+  with it) and leaves its advantage on the true angles (0.76 / 0.50 deg either way).  A lower
+  valve gain (metering factor 0.15) also gives the PI its advantage (22 %) with the encoders.
 * The overshoot at kp = 1e5 (thesis: none, fig. 5.4): it comes from the valve's gain at large
   openings with one period of delay; it does not depend on the supply, the sensing, friction
   (x8 still leaves 1.07 mm) or the oil model, and falls with the metering factor (0.56 mm at
