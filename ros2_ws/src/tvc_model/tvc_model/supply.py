@@ -28,10 +28,12 @@ resistance is then no longer in an algebraic loop with the valve orifices
 (which is what made the thesis's solver fail): the plant integrates (1)
 implicitly each step (:mod:`tvc_sim.plant_model`).
 
-What bounds the chamber pressures: oil a chamber pushes back through the
-valve's supply-side orifice raises ``p_s`` until the relief valves open, so
-``p_s`` stays near the relief's override curve and a chamber exceeds it only
-by the drop across the metering orifice that carries its flow.
+What bounds the chamber pressures while the spool is open: oil a chamber
+pushes back through the valve's supply-side orifice raises ``p_s`` until the
+relief valves open, so ``p_s`` stays near the relief's override curve and a
+chamber exceeds it only by the drop across the metering orifice that carries
+its flow.  While the spool crosses its null, with both orifices nearly shut,
+the seals' leakage above their rating bounds it (:mod:`tvc_model.seal_leakage`).
 """
 
 from __future__ import annotations
