@@ -18,7 +18,10 @@ enum {
 enum { S_Q = 0, S_QD = 2, S_P = 4, S_QM = 8, S_QDM = 10, S_PM = 12, S_HM = 16, S_VALID = 17,
        S_QDD = 18, S_PS = 20, S_PSM = 21, S_PEAK = 22, S_OVER = 26, S_COUNT = 30 };
 
-int tvc_layout(int which) { return which == 0 ? P_COUNT : S_COUNT; }
+enum { OUT_COUNT = 71 };
+
+/* sizes of the parameter (0), state (1) and output (2) arrays */
+int tvc_layout(int which) { return which == 0 ? P_COUNT : which == 1 ? S_COUNT : OUT_COUNT; }
 
 static void coefficients(double t2, double *a, double *b, double *c, double *d)
 {
@@ -388,35 +391,67 @@ static double supply_c(const double *P, double base, double cb, double guess, co
     return x;
 }
 
+static void flatten(const Terms *T, double *o)
+{
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) *o++ = T->m[i][j];
+    for (int i = 0; i < 2; ++i) *o++ = T->bias[i];
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) *o++ = T->jl[i][j];
+    for (int i = 0; i < 2; ++i) *o++ = T->len[i];
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) *o++ = T->r[i][j];
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 2; ++j) *o++ = T->jw[i][j];
+    for (int i = 0; i < 3; ++i) *o++ = T->jwdqd[i];
+    for (int i = 0; i < 3; ++i) *o++ = T->w[i];
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T->c3[i][j];
+    for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T->u[i][j];
+}
+
 /* tvc_sim.dynamics.RigidBodyDynamics.terms, flattened: m[4] bias[2] jl[4] len[2] r[9] jw[6]
  * jwdqd[3] w[3] c3[6] u[6] (45 doubles, row-major) */
 void tvc_terms(const double *P, const double *q, const double *qd, double *out)
 {
     Terms T;
     terms(P, q, qd, &T);
-    double *o = out;
-    for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) *o++ = T.m[i][j];
-    for (int i = 0; i < 2; ++i) *o++ = T.bias[i];
-    for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) *o++ = T.jl[i][j];
-    for (int i = 0; i < 2; ++i) *o++ = T.len[i];
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) *o++ = T.r[i][j];
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 2; ++j) *o++ = T.jw[i][j];
-    for (int i = 0; i < 3; ++i) *o++ = T.jwdqd[i];
-    for (int i = 0; i < 3; ++i) *o++ = T.w[i];
-    for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T.c3[i][j];
-    for (int i = 0; i < 2; ++i) for (int j = 0; j < 3; ++j) *o++ = T.u[i][j];
+    flatten(&T, out);
+}
+
+/* tvc_model.rotations.quaternion_from_matrix: unit quaternion (x, y, z, w) of r, w >= 0,
+ * from the largest of the trace and the diagonal (the branch scipy's Rotation.from_matrix takes) */
+static void quaternion(double r[3][3], double *quat)
+{
+    double tr = r[0][0] + r[1][1] + r[2][2];
+    double d[4] = {r[0][0], r[1][1], r[2][2], tr};
+    int c = 0;
+    for (int i = 1; i < 4; ++i)
+        if (d[i] > d[c]) c = i;
+    if (c == 3) {
+        quat[0] = r[2][1] - r[1][2];
+        quat[1] = r[0][2] - r[2][0];
+        quat[2] = r[1][0] - r[0][1];
+        quat[3] = 1.0 + tr;
+    } else {
+        int i = c, j = (i + 1) % 3, k = (j + 1) % 3;
+        quat[i] = 1.0 - tr + 2.0 * r[i][i];
+        quat[j] = r[j][i] + r[i][j];
+        quat[k] = r[k][i] + r[i][k];
+        quat[3] = r[k][j] - r[j][k];
+    }
+    double n = sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]);
+    double sgn = quat[3] < 0.0 ? -1.0 : 1.0;
+    for (int i = 0; i < 4; ++i) quat[i] = sgn * (quat[i] / n);
 }
 
 /* PlantModel._outputs + the rest of PlantModel._make_state, at the state S with spool
- * angles th[2]; out (67 doubles): tvc_terms' 45, then velocities[2], forces[2],
+ * angles th[2]; out (71 doubles): tvc_terms' 45, then velocities[2], forces[2],
  * friction[2], p_a[2], p_b[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z
- * (joint), base moment z (total), kinetic energy, potential energy, spare */
+ * (joint), base moment z (total), kinetic energy, potential energy, spare, orientation
+ * quaternion (x, y, z, w) */
 void tvc_outputs(const double *P, const double *S, const double *th, double *out)
 {
     Terms T;
     const double *q = S + S_Q, *qd = S + S_QD;
     terms(P, q, qd, &T);
-    tvc_terms(P, q, qd, out);
+    flatten(&T, out);
+    quaternion(T.r, out + 67);
     double *o = out + 45;
     double vel[2], F[2], fr[2], pa[2], pbb[2];
     for (int i = 0; i < 2; ++i) {
@@ -538,4 +573,14 @@ void tvc_advance(const double *P, double *S, int n, const double *sizes, const d
         S[S_HM] = h;
         S[S_VALID] = 1.0;
     }
+}
+
+/* tvc_advance, then tvc_outputs at the new state with the last spool angles: one
+ * control period of PlantModel.advance in a single call */
+void tvc_advance_outputs(const double *P, double *S, int n, const double *sizes, const double *th1,
+                         const double *th2, double *out)
+{
+    tvc_advance(P, S, n, sizes, th1, th2);
+    double th[2] = {th1[n - 1], th2[n - 1]};
+    tvc_outputs(P, S, th, out);
 }

@@ -24,9 +24,12 @@ q[2], qd[2], p[4], previous q[2], qd[2], p[4], previous step, history valid,
 qdd[2], p_s, previous p_s, chamber peaks over the call[4], time above the seal
 limit over the call[4].  ``tvc_terms`` fills 45 doubles: M[2x2], bias[2], J_l[2x2], lengths[2],
 F_T_S[3x3], J_w[3x2], J_w_dot q_dot[3], w[3], C3 in F[2x3], axes[2x3] (row-major);
-``tvc_outputs`` fills 67: those, then speeds[2], forces[2], friction[2], p_A[2],
-p_B[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z (joint, total),
-kinetic and potential energy, spare.
+``tvc_outputs`` fills 71 (``tvc_layout(2)``): those, then speeds[2], forces[2], friction[2],
+p_A[2], p_B[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z (joint,
+total), kinetic and potential energy, spare, the orientation quaternion (x, y,
+z, w; w >= 0).  ``tvc_advance_outputs`` is ``tvc_advance`` followed by
+``tvc_outputs`` at the last spool angles: one control period in one call, so
+the per-period cost is one crossing of the ctypes boundary.
 """
 
 from __future__ import annotations
@@ -117,6 +120,9 @@ def _build() -> ctypes.CDLL:
     lib.tvc_terms.restype = None
     lib.tvc_outputs.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
     lib.tvc_outputs.restype = None
+    lib.tvc_advance_outputs.argtypes = [_DOUBLES, _DOUBLES, ctypes.c_int, _DOUBLES, _DOUBLES, _DOUBLES,
+                                        _DOUBLES]
+    lib.tvc_advance_outputs.restype = None
     return lib
 
 

@@ -58,7 +58,7 @@ from tvc_model.hydraulics import ValveHydraulics
 from tvc_model.supply import SupplyUnit
 from tvc_model.kinematics import ActuatorKinematics
 from tvc_model.params import Platform
-from tvc_model.rotations import gimbal_angles_from_axis, theta_phi_from_axis
+from tvc_model.rotations import gimbal_angles_from_axis, quaternion_from_matrix, theta_phi_from_axis
 
 from . import fast_core
 from .dynamics import DynamicsTerms, RigidBodyDynamics
@@ -79,6 +79,8 @@ class PlantState:
         Joint coordinates (gimbal (alpha, beta) or rotation vector (u, v)), rad, rad/s, rad/s^2.
     rotation : ndarray, shape (3, 3)
         ``F_T_S``.
+    orientation : ndarray, shape (4,)
+        The same rotation as a unit quaternion (x, y, z, w), w >= 0 (ROS order).
     omega, omega_dot : ndarray, shape (3,)
         Body angular velocity and acceleration in S, rad/s, rad/s^2.
     theta, phi : float
@@ -116,6 +118,7 @@ class PlantState:
     qd: np.ndarray
     qdd: np.ndarray
     rotation: np.ndarray
+    orientation: np.ndarray
     omega: np.ndarray
     omega_dot: np.ndarray
     theta: float
@@ -226,8 +229,11 @@ class PlantModel:
         self._lib = None if compiled is False else fast_core.load()
         if compiled and self._lib is None:
             raise RuntimeError('the compiled plant step could not be built (no C compiler?)')
+        self._grids: dict[float, tuple] = {}
         if self._lib is not None:
             self._params = self._pack_parameters(joint)
+            self._st = np.zeros(self._lib.tvc_layout(1))     # the state, in the core's layout
+            self._n_out = self._lib.tvc_layout(2)
         self.reset()
 
     @property
@@ -245,6 +251,8 @@ class PlantModel:
         over : ndarray, shape (4,)
             Time each spent above the seal limit ``actuator.max_pressure``, s.
         """
+        if self._lib is not None:
+            return self._st[22:26].copy(), self._st[26:30].copy()
         return self._peak.copy(), self._over.copy()
 
     @property
@@ -295,6 +303,12 @@ class PlantModel:
         self._over = np.zeros(4)
         self._prev = None            # (q, qd, p, h, p_s) of the previous step, for BDF2
         self._qdd = np.zeros(2)
+        if self._lib is not None:
+            # the compiled core keeps the whole state (history included) in this array
+            st = self._st
+            st[:] = 0.0
+            st[0:2], st[2:4], st[4:8], st[20] = self._q, self._qd, self._p, self._ps
+            st[22:26] = self._p
         self.state = self._make_state()
 
     def _initial_supply(self, speeds: np.ndarray) -> float:
@@ -336,41 +350,71 @@ class PlantModel:
         """
         if not (math.isfinite(duration) and duration > 0.0):
             raise ValueError(f'duration must be finite and positive, got {duration!r}')
-        n = max(1, math.ceil(duration / self.max_step - 1e-9))
-        h = duration / n
-        # A spool that jumps at the interval's start (a new command) makes the
-        # actuator speed relax over a few ms.  The multistep formula is then
-        # restarted with a graded start, h/4 (backward Euler), h/4, h/2 (BDF2,
-        # step ratios 1 and 2), then h, so that no step straddles the jump and
-        # the restart's first-order error stays small.  A continuous spool
-        # keeps the BDF2 history.
-        uniform = h * np.arange(1, n + 1)
-        uniform[-1] = duration
-        angles = self._spool_angles(spool, np.concatenate([[0.0, 0.25 * h, 0.5 * h], uniform]))
-        if self._prev is None or np.any(np.abs(angles[:, 0] - self._spool) > 1e-12):
+        times, restart_sizes, sizes = self._grid(duration)
+        angles = self._spool_angles(spool, times)
+        s0, s1 = self._spool
+        history = self._st[17] != 0.0 if self._lib is not None else self._prev is not None
+        if not history or abs(angles[0, 0] - s0) > 1e-12 or abs(angles[1, 0] - s1) > 1e-12:
             self._prev = None
-            sizes = np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1))
-            angles = angles[:, 1:]
+            if self._lib is not None:
+                self._st[17] = 0.0       # no history: the core restarts the formula
+            sizes = restart_sizes
+            first = 1
         else:
-            sizes = np.full(n, h)
-            angles = angles[:, 3:]
-        if self._lib is not None:
-            self._advance_compiled(sizes, angles)
-        else:
-            self._peak = np.full(4, -math.inf)
-            self._over = np.zeros(4)
-            for k in range(sizes.size):
-                self._step(float(sizes[k]), angles[0, k], angles[1, k])
-                self._peak = np.maximum(self._peak, self._p)
-                self._over += np.where(self._p > self.seal_limit, float(sizes[k]), 0.0)
+            first = 3
         self._t += duration
         self._spool = angles[:, -1].copy()
+        if self._lib is not None:
+            self.state = self._advance_compiled(sizes, angles, first)
+            return self.state
+        angles = angles[:, first:]
+        self._peak = np.full(4, -math.inf)
+        self._over = np.zeros(4)
+        for k in range(sizes.size):
+            self._step(float(sizes[k]), angles[0, k], angles[1, k])
+            self._peak = np.maximum(self._peak, self._p)
+            self._over += np.where(self._p > self.seal_limit, float(sizes[k]), 0.0)
         self.state = self._make_state()
         return self.state
 
     # -- internals ----------------------------------------------------------------------
+    def _grid(self, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sub-step times and sizes of an interval of ``duration`` s (cached per duration).
+
+        The interval is split into ``n`` equal steps ``h <= max_step``.  A spool
+        that jumps at the interval's start (a new command) makes the actuator
+        speed relax over a few ms; the multistep formula is then restarted with
+        a graded start, h/4 (backward Euler), h/4, h/2 (BDF2, step ratios 1 and
+        2), then h, so that no step straddles the jump and the restart's
+        first-order error stays small.  A continuous spool keeps the BDF2
+        history.
+
+        Returns
+        -------
+        times : ndarray, shape (n + 3,)
+            0, h/4, h/2, then the ends of the ``n`` uniform steps (the last is ``duration``), s.
+        restart_sizes : ndarray, shape (n + 2,)
+            Step sizes of the graded restart (its ends are ``times[1:]``), s.
+        sizes : ndarray, shape (n,)
+            Step sizes of a continuing interval (its ends are ``times[3:]``), s.
+        """
+        grid = self._grids.get(duration)
+        if grid is None:
+            n = max(1, math.ceil(duration / self.max_step - 1e-9))
+            h = duration / n
+            uniform = h * np.arange(1, n + 1)
+            uniform[-1] = duration
+            grid = (np.concatenate([[0.0, 0.25 * h, 0.5 * h], uniform]),
+                    np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1)), np.full(n, h))
+            for a in grid:
+                a.setflags(write=False)
+            if len(self._grids) < 64:
+                self._grids[duration] = grid
+        return grid
+
     @staticmethod
     def _spool_angles(spool, times: np.ndarray) -> np.ndarray:
+        """``spool(times)`` as a C-contiguous (2, n) array of finite angles, rad."""
         out = None
         try:
             out = np.asarray(spool(times), dtype=float)
@@ -378,32 +422,22 @@ class PlantModel:
             out = None
         if out is None or out.shape != (2, times.size):
             out = np.array([np.asarray(spool(float(t)), dtype=float).reshape(2) for t in times]).T
-        if not np.all(np.isfinite(out)):
+        if not np.isfinite(out).all():
             raise ValueError('spool(t) returned a non-finite angle')
-        return out
+        return np.ascontiguousarray(out)
 
-    def _advance_compiled(self, sizes: np.ndarray, angles: np.ndarray) -> None:
-        """The same steps as :meth:`_step`, in the compiled core."""
-        st = np.zeros(self._lib.tvc_layout(1))
-        st[0:2], st[2:4], st[4:8] = self._q, self._qd, self._p
-        st[20] = self._ps
-        if self._prev is not None:
-            st[8:10], st[10:12], st[12:16] = self._prev[0], self._prev[1], self._prev[2]
-            st[16] = self._prev[3]
-            st[17] = 1.0
-            st[21] = self._prev[4]
-        st[18:20] = self._qdd
-        sizes = np.ascontiguousarray(sizes, dtype=float)
-        th1 = np.ascontiguousarray(angles[0], dtype=float)
-        th2 = np.ascontiguousarray(angles[1], dtype=float)
-        self._lib.tvc_advance(self._params.ctypes.data, st.ctypes.data, int(sizes.size),
-                              sizes.ctypes.data, th1.ctypes.data, th2.ctypes.data)
-        self._q, self._qd, self._p = st[0:2].copy(), st[2:4].copy(), st[4:8].copy()
-        self._prev = (st[8:10].copy(), st[10:12].copy(), st[12:16].copy(), float(st[16]),
-                      float(st[21]))
-        self._qdd = st[18:20].copy()
-        self._ps = float(st[20])
-        self._peak, self._over = st[22:26].copy(), st[26:30].copy()
+    def _advance_compiled(self, sizes: np.ndarray, angles: np.ndarray, first: int) -> PlantState:
+        """The same steps as :meth:`_step` and the outputs of :meth:`_make_state`, in one call of the core.
+
+        ``angles`` (2, m), C-contiguous: the spool angles at the step ends are
+        its columns ``first:``.
+        """
+        o = np.empty(self._n_out)
+        base, m = angles.ctypes.data, angles.shape[1]
+        self._lib.tvc_advance_outputs(self._params.ctypes.data, self._st.ctypes.data, sizes.size,
+                                      sizes.ctypes.data, base + 8 * first, base + 8 * (m + first),
+                                      o.ctypes.data)
+        return self._compiled_state(o)
 
     def _step(self, h: float, th1: float, th2: float) -> None:
         """One BDF2 step of size ``h`` with spool angles ``th1``, ``th2`` at its end."""
@@ -613,42 +647,51 @@ class PlantModel:
                              o[21:27].reshape(3, 2), o[30:33], o[27:30])
 
     def _make_state(self) -> PlantState:
+        """The state at the current point, from the compiled core or the Python reference."""
+        if self._lib is not None:
+            o = np.empty(self._n_out)
+            spool = np.ascontiguousarray(self._spool, dtype=float)
+            self._lib.tvc_outputs(self._params.ctypes.data, self._st.ctypes.data, spool.ctypes.data,
+                                  o.ctypes.data)
+            return self._compiled_state(o)
         q, qd = self._q.copy(), self._qd.copy()
         dyn = self.dynamics
-        if self._lib is None:
-            terms = dyn.terms(q, qd)
-            vel, forces, fric, pa, pb, stop = self._outputs(terms, qd, self._spool)
-            qdd = np.linalg.solve(terms.mass, terms.bias + terms.actuators.jacobian.T @ forces)
-            omega_dot = terms.jw @ qdd + terms.jwd_qd
-            m_joint, m_total = dyn.base_moments(terms, omega_dot, forces)
-            w = terms.omega
-            ke, pe = 0.5 * float(w @ (dyn.inertia @ w)), dyn.potential_energy_of(terms.rotation)
-        else:
-            st = np.zeros(self._lib.tvc_layout(1))
-            st[0:2], st[2:4], st[4:8] = q, qd, self._p
-            st[20] = self._ps
-            o = np.empty(67)
-            spool = np.ascontiguousarray(self._spool, dtype=float)
-            self._lib.tvc_outputs(self._params.ctypes.data, st.ctypes.data, spool.ctypes.data,
-                                  o.ctypes.data)
-            terms = self._unpack_terms(o)
-            vel, forces, fric, pa, pb = o[45:47], o[47:49], o[49:51], o[51:53], o[53:55]
-            stop = o[55:57] > 0.5
-            qdd, omega_dot = o[57:59], o[59:62]
-            m_joint, m_total, ke, pe = float(o[62]), float(o[63]), float(o[64]), float(o[65])
+        terms = dyn.terms(q, qd)
+        vel, forces, fric, pa, pb, stop = self._outputs(terms, qd, self._spool)
+        qdd = np.linalg.solve(terms.mass, terms.bias + terms.actuators.jacobian.T @ forces)
+        omega_dot = terms.jw @ qdd + terms.jwd_qd
+        m_joint, m_total = dyn.base_moments(terms, omega_dot, forces)
+        w = terms.omega
+        ke, pe = 0.5 * float(w @ (dyn.inertia @ w)), dyn.potential_energy_of(terms.rotation)
         rot = terms.rotation
         theta, phi = theta_phi_from_axis(rot[:, 2])
         alpha, beta = ((float(q[0]), float(q[1])) if self._gimbaled
                        else gimbal_angles_from_axis(rot[:, 2]))
         return PlantState(
-            t=self._t, q=q, qd=qd, qdd=qdd, rotation=terms.rotation, omega=terms.omega,
-            omega_dot=omega_dot, theta=theta, phi=phi, alpha=alpha, beta=beta,
-            spin_rate=float(terms.omega[2]), lengths=terms.actuators.length.copy(),
+            t=self._t, q=q, qd=qd, qdd=qdd, rotation=rot, orientation=quaternion_from_matrix(rot),
+            omega=w, omega_dot=omega_dot, theta=theta, phi=phi, alpha=alpha, beta=beta,
+            spin_rate=float(w[2]), lengths=terms.actuators.length.copy(),
             velocities=vel, forces=forces, friction=fric, pressure_a=pa, pressure_b=pb,
             supply_pressure=self._ps, spool=self._spool.copy(), at_end_stop=stop,
             base_moment_z=m_joint, base_moment_z_total=m_total,
             kinetic_energy=ke, potential_energy=pe,
             table_centre=rot[:, 2] * self.platform.geometry.table_centre_height)
+
+    def _compiled_state(self, o: np.ndarray) -> PlantState:
+        """PlantState from the core's state array and its output array ``o`` (layout in :mod:`tvc_sim.fast_core`)."""
+        st = self._st
+        q, rot = st[0:2].copy(), o[12:21].reshape(3, 3)
+        z = o[14:21:3]
+        theta, phi = theta_phi_from_axis(z)
+        alpha, beta = (float(q[0]), float(q[1])) if self._gimbaled else gimbal_angles_from_axis(z)
+        return PlantState(
+            t=self._t, q=q, qd=st[2:4].copy(), qdd=o[57:59], rotation=rot, orientation=o[67:71],
+            omega=o[30:33], omega_dot=o[59:62], theta=theta, phi=phi, alpha=alpha, beta=beta,
+            spin_rate=float(o[32]), lengths=o[10:12], velocities=o[45:47], forces=o[47:49],
+            friction=o[49:51], pressure_a=o[51:53], pressure_b=o[53:55], supply_pressure=float(st[20]),
+            spool=self._spool.copy(), at_end_stop=o[55:57] > 0.5, base_moment_z=float(o[62]),
+            base_moment_z_total=float(o[63]), kinetic_energy=float(o[64]), potential_energy=float(o[65]),
+            table_centre=z * self.platform.geometry.table_centre_height)
 
 
 def _monotone_root(residual, guess: float, floor: float) -> tuple[float, bool]:
