@@ -245,6 +245,7 @@ static void chamber_c(const double *P, double ps, double base, double cb, double
         RESID(x, r, dr);
         if (r > 0.0) hi = x; else lo = x;
         double nx = x - r / dr;
+        if (fabs(nx - x) <= 1e-12 * (1.0 + fabs(x))) { x = nx; break; }   /* before the bracket */
         if (nx <= lo) {
             if (lo == vap && !floor_checked) {
                 double rv, dv;
@@ -370,14 +371,17 @@ static double supply_c(const double *P, double base, double cb, double guess, co
         rr = (xx) - base - cb * (qi - qd); dd = 1.0 + cb * (dqd - dqi); } while (0)
     double vap = P[P_PVAP], lo = vap, hi = INFINITY, r, dr;
     double x = guess > vap ? guess : vap;
+    int floor_checked = 0;
     for (int it = 0; it < 100; ++it) {
         RESID(x, r, dr);
         if (r > 0.0) hi = x; else lo = x;
         double nx = x - r / dr;
+        if (fabs(nx - x) <= 1e-12 * (1.0 + fabs(x))) return nx;         /* before the bracket */
         if (nx <= lo) {
-            if (lo == vap) {
+            if (lo == vap && !floor_checked) {
                 double rv, dv;
                 RESID(vap, rv, dv);
+                floor_checked = 1;
                 if (rv >= 0.0) return vap;
             }
             nx = 0.5 * (lo + (hi < INFINITY ? hi : x));

@@ -110,7 +110,7 @@ def compile_cached(sources, stem: str, flags=(), suffix: str = '.so', depends=()
 
 
 def _build() -> ctypes.CDLL:
-    target = compile_cached([SOURCE], '_plant_step', ['-O2', '-shared', '-fPIC'], libs=['-lm'])
+    target = compile_cached([SOURCE], '_plant_step', ['-O3', '-fno-math-errno', '-shared', '-fPIC'], libs=['-lm'])
     lib = ctypes.CDLL(str(target))
     lib.tvc_layout.argtypes = [ctypes.c_int]
     lib.tvc_layout.restype = ctypes.c_int

@@ -230,10 +230,13 @@ class PlantModel:
         if compiled and self._lib is None:
             raise RuntimeError('the compiled plant step could not be built (no C compiler?)')
         self._grids: dict[float, tuple] = {}
+        self._buffers: dict[float, tuple] = {}   # per duration: spool angles held for the core
         if self._lib is not None:
             self._params = self._pack_parameters(joint)
             self._st = np.zeros(self._lib.tvc_layout(1))     # the state, in the core's layout
-            self._n_out = self._lib.tvc_layout(2)
+            self._out = np.empty(self._lib.tvc_layout(2))    # the core writes the outputs here
+            # addresses of the arrays the core reads and writes (ctypes' lookup costs ~1 us each)
+            self._ptr = (self._params.ctypes.data, self._st.ctypes.data, self._out.ctypes.data)
         self.reset()
 
     @property
@@ -354,20 +357,17 @@ class PlantModel:
         angles = self._spool_angles(spool, times)
         s0, s1 = self._spool
         history = self._st[17] != 0.0 if self._lib is not None else self._prev is not None
-        if not history or abs(angles[0, 0] - s0) > 1e-12 or abs(angles[1, 0] - s1) > 1e-12:
-            self._prev = None
-            if self._lib is not None:
-                self._st[17] = 0.0       # no history: the core restarts the formula
-            sizes = restart_sizes
-            first = 1
-        else:
-            first = 3
+        restart = not history or abs(angles[0, 0] - s0) > 1e-12 or abs(angles[1, 0] - s1) > 1e-12
         self._t += duration
         self._spool = angles[:, -1].copy()
         if self._lib is not None:
-            self.state = self._advance_compiled(sizes, angles, first)
+            self.state = self._advance_compiled(duration, restart, angles)
             return self.state
-        angles = angles[:, first:]
+        if restart:
+            self._prev = None
+            sizes, angles = restart_sizes, angles[:, 1:]
+        else:
+            angles = angles[:, 3:]
         self._peak = np.full(4, -math.inf)
         self._over = np.zeros(4)
         for k in range(sizes.size):
@@ -408,13 +408,13 @@ class PlantModel:
                     np.array([0.25 * h, 0.25 * h, 0.5 * h] + [h] * (n - 1)), np.full(n, h))
             for a in grid:
                 a.setflags(write=False)
-            if len(self._grids) < 64:
+            if len(self._grids) < 64:              # periods repeat: a few entries
                 self._grids[duration] = grid
         return grid
 
     @staticmethod
     def _spool_angles(spool, times: np.ndarray) -> np.ndarray:
-        """``spool(times)`` as a C-contiguous (2, n) array of finite angles, rad."""
+        """``spool(times)`` as a (2, n) array of finite angles, rad."""
         out = None
         try:
             out = np.asarray(spool(times), dtype=float)
@@ -424,20 +424,30 @@ class PlantModel:
             out = np.array([np.asarray(spool(float(t)), dtype=float).reshape(2) for t in times]).T
         if not np.isfinite(out).all():
             raise ValueError('spool(t) returned a non-finite angle')
-        return np.ascontiguousarray(out)
+        return out
 
-    def _advance_compiled(self, sizes: np.ndarray, angles: np.ndarray, first: int) -> PlantState:
+    def _advance_compiled(self, duration: float, restart: bool, angles: np.ndarray) -> PlantState:
         """The same steps as :meth:`_step` and the outputs of :meth:`_make_state`, in one call of the core.
 
-        ``angles`` (2, m), C-contiguous: the spool angles at the step ends are
-        its columns ``first:``.
+        ``angles`` (2, n + 3): the spool angles at ``times`` of :meth:`_grid`.
         """
-        o = np.empty(self._n_out)
-        base, m = angles.ctypes.data, angles.shape[1]
-        self._lib.tvc_advance_outputs(self._params.ctypes.data, self._st.ctypes.data, sizes.size,
-                                      sizes.ctypes.data, base + 8 * first, base + 8 * (m + first),
-                                      o.ctypes.data)
-        return self._compiled_state(o)
+        buf = self._buffers.get(duration)
+        if buf is None:
+            times, restart_sizes, sizes = self._grid(duration)
+            held = np.empty((2, times.size))
+            buf = (held, restart_sizes, sizes, held.ctypes.data, 8 * times.size,
+                   restart_sizes.ctypes.data, sizes.ctypes.data)
+            if len(self._buffers) < 64:
+                self._buffers[duration] = buf
+        held, restart_sizes, sizes, base, row, restart_ptr, sizes_ptr = buf
+        held[...] = angles
+        n, ptr = (restart_sizes.size, restart_ptr) if restart else (sizes.size, sizes_ptr)
+        first = 8 * (held.shape[1] - n)            # the step ends: the last n columns
+        params, st, out = self._ptr
+        if restart:
+            self._st[17] = 0.0                     # no history: the core restarts the formula
+        self._lib.tvc_advance_outputs(params, st, n, ptr, base + first, base + row + first, out)
+        return self._compiled_state(self._out.copy())
 
     def _step(self, h: float, th1: float, th2: float) -> None:
         """One BDF2 step of size ``h`` with spool angles ``th1``, ``th2`` at its end."""
@@ -649,7 +659,7 @@ class PlantModel:
     def _make_state(self) -> PlantState:
         """The state at the current point, from the compiled core or the Python reference."""
         if self._lib is not None:
-            o = np.empty(self._n_out)
+            o = np.empty(self._out.size)
             spool = np.ascontiguousarray(self._spool, dtype=float)
             self._lib.tvc_outputs(self._params.ctypes.data, self._st.ctypes.data, spool.ctypes.data,
                                   o.ctypes.data)
@@ -698,8 +708,9 @@ def _monotone_root(residual, guess: float, floor: float) -> tuple[float, bool]:
     """Root above ``floor`` of a monotonically rising residual: Newton safeguarded by bisection.
 
     Newton from ``guess`` inside a bracket ``[lo, hi]`` that shrinks with each
-    residual's sign (``hi`` starts open); a step that leaves the bracket is
-    replaced by bisection; the floor is tested once, when a step heads below it.
+    residual's sign (``hi`` starts open); a step within the tolerance ends the
+    iteration, a larger one that leaves the bracket is replaced by bisection;
+    the floor is tested once, when a step heads below it.
 
     Parameters
     ----------
@@ -727,6 +738,10 @@ def _monotone_root(residual, guess: float, floor: float) -> tuple[float, bool]:
         else:
             lo = x
         nx = x - r / dr
+        if abs(nx - x) <= 1e-12 * (1.0 + abs(x)):
+            # converged; tested before the bracket, which a step rounded to nothing
+            # (nx == x == hi) would otherwise turn into some 40 bisections
+            return nx, False
         if nx <= lo:
             if lo == floor and not floor_checked:
                 floor_checked = True
