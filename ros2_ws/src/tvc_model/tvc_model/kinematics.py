@@ -256,9 +256,21 @@ class PlatformKinematics:
         angular_rate : ndarray, shape (3,)
             rad/s, in S (the same at every point of the table).
         """
-        t = self.joint.rotation(q)
-        w = self.angular_velocity(q, qd)
-        wd = self.angular_acceleration(q, qd, qdd)
+        return self.imu_at(self.joint.rotation(q), self.angular_velocity(q, qd),
+                           self.angular_acceleration(q, qd, qdd), height)
+
+    def imu_at(self, t: np.ndarray, w: np.ndarray, wd: np.ndarray,
+               height) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`imu` from the table's motion: ``F_T_S`` ``t`` (3, 3), angular velocity ``w`` and
+        acceleration ``wd`` in S (3,), rad/s and rad/s^2 (a simulator that has them already).
+
+        Returns
+        -------
+        specific_force : ndarray, shape (3,) or (n, 3)
+            m/s^2, in S (one row per height).
+        angular_rate : ndarray, shape (3,)
+            ``w``, rad/s.
+        """
         k = skew(w)                               # w~ r = w x r (eq. 3.12)
         per_metre = skew(wd)[:, 2] + (k @ k)[:, 2]    # (w_dot~ + w~ w~) z: acceleration per metre of h
         accel = np.multiply.outer(np.asarray(height, dtype=float), per_metre)

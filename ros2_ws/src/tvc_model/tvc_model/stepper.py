@@ -34,6 +34,7 @@ the time the spool came to rest across plans, so the dwell holds across them.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Iterator, Sequence
@@ -118,6 +119,8 @@ class SpoolMotion:
     _times: np.ndarray = field(init=False, repr=False)
     _angles: np.ndarray = field(init=False, repr=False)
     _velocities: np.ndarray = field(init=False, repr=False)
+    # The same knots as Python floats, for the scalar path of :meth:`state`.
+    _knots: tuple = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         d = np.array(self.durations, dtype=float).reshape(-1)
@@ -138,6 +141,7 @@ class SpoolMotion:
             object.__setattr__(self, name, value)
         for name in ('start_angle', 'start_velocity', 'target_angle'):
             object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, '_knots', (times.tolist(), ang.tolist(), vel.tolist(), a.tolist()))
 
     @staticmethod
     def at_rest(angle: float) -> SpoolMotion:
@@ -154,6 +158,8 @@ class SpoolMotion:
         Before the start (t < 0) the start state is returned; after the last
         segment, ``(target_angle, 0)``.  ``t`` may be a scalar or an array.
         """
+        if isinstance(t, (float, int)):
+            return self._scalar_state(float(t))
         tt = np.asarray(t, dtype=float)
         n = self.durations.size
         if n == 0:
@@ -171,6 +177,20 @@ class SpoolMotion:
         if tt.ndim == 0:
             return float(pos), float(vel)
         return pos, vel
+
+    def _scalar_state(self, t: float) -> tuple[float, float]:
+        """:meth:`state` at one time, in plain floats (the same operations, without numpy's
+        per-call overhead on 0-d arrays)."""
+        times, angles, velocities, accelerations = self._knots
+        n = len(accelerations)
+        if n == 0:
+            return self.target_angle, 0.0
+        if t >= times[-1]:
+            return self.target_angle, 0.0
+        k = min(max(bisect.bisect_right(times, t) - 1, 0), n - 1)
+        dt = max(t - times[k], 0.0)
+        acc = accelerations[k]
+        return angles[k] + velocities[k] * dt + 0.5 * acc * dt * dt, velocities[k] + acc * dt
 
     def truncated(self, duration: float) -> SpoolMotion:
         """The first ``duration`` s of this motion, as executed before a new plan replaces it.
@@ -196,11 +216,12 @@ class SpoolMotion:
         changing sign inside a segment splits the interval at the zero crossing.
         """
         current: list | None = None
-        for k in range(self.durations.size):
-            t0, t1 = float(self._times[k]), float(self._times[k + 1])
+        times, _, velocities, _ = self._knots
+        for k in range(len(times) - 1):
+            t0, t1 = times[k], times[k + 1]
             if t1 <= t0:
                 continue
-            v0, v1 = self._velocities[k], self._velocities[k + 1]
+            v0, v1 = velocities[k], velocities[k + 1]
             s0 = _sign(v0, rest_velocity)
             s1 = _sign(v1, rest_velocity)
             if s0 and s1 and s0 != s1:
@@ -251,30 +272,33 @@ class SpoolMotion:
             return limit + tol * max(1.0, abs(limit))
 
         out: list[str] = []
-        values = np.concatenate([[self.start_angle, self.start_velocity, self.target_angle],
-                                 self.durations, self.accelerations])
-        if not np.all(np.isfinite(values)):
+        # plain floats: a profile has a few segments, where numpy's per-call cost dominates
+        _, knot_angles, velocities, accelerations = self._knots
+        durations = self.durations.tolist()
+        values = [self.start_angle, self.start_velocity, self.target_angle, *durations, *accelerations]
+        if not all(math.isfinite(x) for x in values):
             return ['non-finite value in the profile']
-        if np.any(self.durations < 0.0):
-            out.append(f'negative segment duration {self.durations.min():.3g} s')
+        if any(x < 0.0 for x in durations):
+            out.append(f'negative segment duration {min(durations):.3g} s')
         a_max = valve.max_acceleration
-        if np.any(np.abs(self.accelerations) > slack(a_max)):
-            out.append(f'acceleration {np.abs(self.accelerations).max():.6g} rad/s^2 > {a_max} rad/s^2')
+        if any(abs(x) > slack(a_max) for x in accelerations):
+            out.append(f'acceleration {max(abs(x) for x in accelerations):.6g} rad/s^2 > {a_max} rad/s^2')
         v_cap = velocity_cap(valve)
-        if np.any(np.abs(self._velocities) > slack(v_cap)):
-            out.append(f'speed {np.abs(self._velocities).max():.6g} rad/s > {v_cap:.6g} rad/s')
+        if any(abs(x) > slack(v_cap) for x in velocities):
+            out.append(f'speed {max(abs(x) for x in velocities):.6g} rad/s > {v_cap:.6g} rad/s')
         # Extreme angles: at the knots or where the speed crosses zero in a segment.
-        angles = list(self._angles)
-        for k in np.flatnonzero((self.accelerations != 0.0) & (self.durations > 0.0)):
-            tv = -self._velocities[k] / self.accelerations[k]
-            if 0.0 < tv < self.durations[k]:
-                angles.append(self._angles[k] + 0.5 * self._velocities[k] * tv)
+        angles = list(knot_angles)
+        for k, (a, d) in enumerate(zip(accelerations, durations)):
+            if a != 0.0 and d > 0.0:
+                tv = -velocities[k] / a
+                if 0.0 < tv < d:
+                    angles.append(knot_angles[k] + 0.5 * velocities[k] * tv)
         if max(abs(x) for x in angles + [self.target_angle]) > slack(valve.stroke):
             out.append(f'angle {max(abs(x) for x in angles + [self.target_angle]):.6g} rad '
                        f'beyond the stroke {valve.stroke:.6g} rad')
-        if abs(self._velocities[-1]) > tol or abs(self._angles[-1] - self.target_angle) > tol:
-            out.append(f'does not end at rest on the target: ends at {self._angles[-1]:.9g} rad, '
-                       f'{self._velocities[-1]:.3g} rad/s, target {self.target_angle:.9g} rad')
+        if abs(velocities[-1]) > tol or abs(knot_angles[-1] - self.target_angle) > tol:
+            out.append(f'does not end at rest on the target: ends at {knot_angles[-1]:.9g} rad, '
+                       f'{velocities[-1]:.3g} rad/s, target {self.target_angle:.9g} rad')
         steps = self.target_angle / valve.step_angle
         if abs(steps - round(steps)) > tol:
             out.append(f'target {self.target_angle:.9g} rad is not a whole number of steps ({steps:.6f})')
@@ -288,14 +312,14 @@ class SpoolMotion:
             last = (ts, te, s)
         # Minimum step rate: speeds in (0, v_min) only crossed at full acceleration.
         v_min = min_step_velocity(valve)
-        for k in range(self.durations.size):
-            if self.durations[k] <= 0.0 or abs(self.accelerations[k]) >= a_max - tol * max(1.0, a_max):
+        for k in range(len(durations)):
+            if durations[k] <= 0.0 or abs(accelerations[k]) >= a_max - tol * max(1.0, a_max):
                 continue
-            v0, v1 = self._velocities[k], self._velocities[k + 1]
+            v0, v1 = velocities[k], velocities[k + 1]
             low = 0.0 if v0 * v1 < 0.0 else min(abs(v0), abs(v1))
             if max(abs(v0), abs(v1)) > rest_v and low < v_min:
                 out.append(f'segment {k} moves at {low:.3g} rad/s, below the minimum step rate '
-                           f'({v_min:.3g} rad/s) at {self.accelerations[k]:.6g} rad/s^2 < full acceleration')
+                           f'({v_min:.3g} rad/s) at {accelerations[k]:.6g} rad/s^2 < full acceleration')
         return out
 
 

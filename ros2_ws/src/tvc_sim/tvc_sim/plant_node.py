@@ -35,7 +35,7 @@ from tvc_runtime import hardware_messages as hw
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import from_ns, header_ns
-from tvc_sim.ground_truth import ground_truth_message
+from tvc_sim.ground_truth import GroundTruthMessages
 from tvc_sim.lockstep import Lockstep
 from tvc_sim.plant_params import plant_spec
 from tvc_sim.plant_run import PlantRun
@@ -84,6 +84,7 @@ class PlantNode(Node):
         self.realtime = Realtime(self.run)
         self.sensors = SensorModel(self.platform, p['seed'], self.joint)
         self._messages = hw.HardwareMessages(*SensorScaling(self.platform).imu_variances())
+        self._truth = GroundTruthMessages(hw.BASE_FRAME)
         self.finished = False
         self._reading = None           # (stamp ns, SensorReading) of the last set published
         self._pending = None           # realtime: profiles of the command answering set `step`
@@ -240,7 +241,7 @@ class PlantNode(Node):
             self._pubs['joints'].publish(msgs.joints(stamp, r.encoder_angles))
         self._pubs['actuators'].publish(msgs.actuators(stamp, r.pressure_a, r.pressure_b,
                                                        r.supply_pressure, r.forces))
-        self._pub_truth.publish(ground_truth_message(state, stamp, hw.BASE_FRAME))
+        self._pub_truth.publish(self._truth(state, stamp))
 
     def publish_diagnostics(self) -> None:
         """Publish the run's counters and compute times on /diagnostics (about 1 Hz, and once at the end)."""

@@ -28,6 +28,13 @@
 
 Every random number comes from one ``numpy.random.default_rng(seed)``: the
 same seed and the same sequence of states give the same readings.
+
+A frame is converted in one pass: the 21 channels (both IMUs, encoders,
+pressures, load cells) go through one :class:`tvc_model.sensor_scaling.LinearScale`
+whose limits are per-channel arrays, and the frame's noise is one draw of
+standard normals in the generator's order (lower IMU accelerometer and gyro,
+upper IMU, load cells), scaled per channel; the readings are those of
+converting each sensor on its own.
 """
 
 from __future__ import annotations
@@ -38,12 +45,28 @@ import numpy as np
 
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import Platform
-from tvc_model.sensor_scaling import SensorScaling
+from tvc_model.sensor_scaling import ADC_CHANNEL_COUNT, ADC_CHANNELS, LinearScale, SensorScaling
 
 from .imu_filter import FrameLowPass
 
 #: IMU names, in the order of :attr:`SensorModel.heights`.
 IMU_NAMES = ('lower', 'upper')
+
+# The frame's channels, in the order of SensorModel's stacked scale.
+_ACCEL, _GYRO, _ENCODER = slice(0, 6), slice(6, 12), slice(12, 14)   # accel, gyro: lower then upper
+_PRESSURE, _LOAD_CELL = slice(14, 19), slice(19, 21)                 # pressures: ADC_CHANNELS order
+_CHANNELS = 21
+# Where each of the frame's standard normals goes: drawn per IMU (accel 3, gyro 3), then the load cells.
+_NOISE_ORDER = np.array([0, 1, 2, 6, 7, 8, 3, 4, 5, 9, 10, 11, 19, 20])
+# ADC codes of the pressures, in the order of _PRESSURE.
+_ADC_INDEX = np.array(list(ADC_CHANNELS.values()))
+
+
+def _stacked(scales) -> LinearScale:
+    """One LinearScale over several channels: (scale, count) pairs, each field a per-channel array."""
+    def field(name):
+        return np.concatenate([np.full(n, float(getattr(sc, name))) for sc, n in scales])
+    return LinearScale(*(field(f) for f in ('lsb', 'offset', 'count_min', 'count_max', 'si_min', 'si_max')))
 
 
 @dataclass(frozen=True)
@@ -141,11 +164,26 @@ class SensorModel:
         self._filters = (None if not dlpf else (
             FrameLowPass(s.imu.dlpf_accel_bandwidth, s.imu.dlpf_accel_delay, period, lead, 6),
             FrameLowPass(s.imu.dlpf_gyro_bandwidth, s.imu.dlpf_gyro_delay, period, lead, 6)))
+        sc = self.scaling
+        self._frame_scale = _stacked([(sc.accel, 6), (sc.gyro, 6), (sc.encoder, 2), (sc.pressure, 5),
+                                      (sc.load_cell, 2)])
+        self._bias = np.zeros(_CHANNELS)
+        self._bias[_ACCEL], self._bias[_GYRO] = self.accel_bias.ravel(), self.gyro_bias.ravel()
+        self._noise_sigma = np.concatenate([np.full(3, s.imu.accel_noise_sigma), np.full(3, s.imu.gyro_noise_sigma),
+                                            np.full(3, s.imu.accel_noise_sigma), np.full(3, s.imu.gyro_noise_sigma),
+                                            np.full(2, s.load_cell.noise)])
 
     def ideal_imu(self, state) -> tuple[np.ndarray, np.ndarray]:
         """Noise-free readings in S of both IMUs: specific forces (2, 3), m/s^2, one row per
-        ``IMU_NAMES`` entry (lower, upper), and the angular rate (3,), rad/s, the same for both."""
-        return self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
+        ``IMU_NAMES`` entry (lower, upper), and the angular rate (3,), rad/s, the same for both.
+
+        From the table's motion a :class:`tvc_sim.plant_model.PlantState` carries (``rotation``,
+        ``omega``, ``omega_dot``); a state with only the joint coordinates ``q, qd, qdd`` gets
+        it from the joint's kinematics.
+        """
+        if getattr(state, 'omega_dot', None) is None:
+            return self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
+        return self.kinematics.imu_at(state.rotation, state.omega, state.omega_dot, self.heights)
 
     def read(self, state) -> SensorReading:
         """Sample every sensor at ``state``.
@@ -153,32 +191,37 @@ class SensorModel:
         Parameters
         ----------
         state : tvc_sim.plant_model.PlantState
-            Uses ``q, qd, qdd, alpha, beta, pressure_a, pressure_b,
-            supply_pressure, forces``.
+            Uses ``rotation, omega, omega_dot`` (or ``q, qd, qdd``: :meth:`ideal_imu`),
+            ``alpha, beta, pressure_a, pressure_b, supply_pressure, forces``.
 
         Returns
         -------
         SensorReading
         """
-        sc = self.scaling
-        imu = {}
         forces, rate = self.ideal_imu(state)
         rates = np.vstack([rate, rate])
         if self._filters is not None:
             forces = self._filters[0](forces.ravel()).reshape(2, 3)
             rates = self._filters[1](rates.ravel()).reshape(2, 3)
-        for i, name in enumerate(IMU_NAMES):
-            f = forces[i] + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
-            w = rates[i] + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
-            ac, gc = sc.accel.to_counts(f), sc.gyro.to_counts(w)
-            imu[name] = ImuReading(ac, gc, sc.accel.to_si(ac), sc.gyro.to_si(gc))
-        enc = sc.encoder.to_counts(np.array([state.alpha, state.beta], dtype=float))
-        adc = sc.pressures_to_adc(state.pressure_a, state.pressure_b, float(state.supply_pressure))
-        pa, pb, ps = sc.adc_to_pressures(adc)
-        force = np.asarray(state.forces, dtype=float) + self._rng.normal(
-            0.0, self._load_cell_noise, 2)
-        lc = sc.load_cell.to_counts(force)
-        return SensorReading(imu=imu, encoder_counts=enc, encoder_angles=sc.encoder.to_si(enc),
-                             adc_counts=adc, pressure_a=pa, pressure_b=pb, supply_pressure=ps,
-                             load_cell_counts=lc, forces=sc.load_cell.to_si(lc))
-
+        v = np.empty(_CHANNELS)
+        v[_ACCEL], v[_GYRO] = forces.ravel(), rates.ravel()
+        v[_ENCODER] = state.alpha, state.beta
+        pa, pb = np.asarray(state.pressure_a, dtype=float), np.asarray(state.pressure_b, dtype=float)
+        v[_PRESSURE] = pa[0], pb[0], pa[1], pb[1], state.supply_pressure
+        v[_LOAD_CELL] = state.forces
+        noise = np.zeros(_CHANNELS)
+        noise[_NOISE_ORDER] = self._rng.standard_normal(_NOISE_ORDER.size) * self._noise_sigma
+        v += self._bias       # (true + bias) + noise, as for each sensor on its own
+        v += noise
+        counts = self._frame_scale.to_counts(v)
+        si = self._frame_scale.to_si(counts)
+        imu = {name: ImuReading(counts[_ACCEL][3 * i:3 * i + 3], counts[_GYRO][3 * i:3 * i + 3],
+                                si[_ACCEL][3 * i:3 * i + 3], si[_GYRO][3 * i:3 * i + 3])
+               for i, name in enumerate(IMU_NAMES)}
+        adc = np.zeros(ADC_CHANNEL_COUNT, dtype=np.int64)
+        adc[_ADC_INDEX] = counts[_PRESSURE]
+        p = si[_PRESSURE]
+        return SensorReading(imu=imu, encoder_counts=counts[_ENCODER], encoder_angles=si[_ENCODER],
+                             adc_counts=adc, pressure_a=p[[0, 2]], pressure_b=p[[1, 3]],
+                             supply_pressure=float(p[4]), load_cell_counts=counts[_LOAD_CELL],
+                             forces=si[_LOAD_CELL])

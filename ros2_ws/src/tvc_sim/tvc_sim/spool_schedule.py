@@ -61,6 +61,9 @@ class SpoolSchedule:
         tt = np.asarray(t, dtype=float)
         if tt.ndim == 0:
             return self.state(float(tt))[0]
+        if len(self._entries) == 1:
+            start, motion = self._entries[0]
+            return motion.state(tt - start)[0]
         starts = np.array([start for start, _ in self._entries])
         active = np.maximum(np.searchsorted(starts, tt, side='right') - 1, 0)
         out = np.empty(tt.shape)
