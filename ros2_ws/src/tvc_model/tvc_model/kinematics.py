@@ -175,6 +175,7 @@ class PlatformKinematics:
         self._r_c3_s = g.r_c3_s
         self._r_c2_f = g.r_c2_f
         self._skew_c3 = [skew(r) for r in self._r_c3_s]
+        self._gravity = tuple(float(x) for x in g.gravity)
         self.neutral_length = np.linalg.norm(self._r_c3_s - self._r_c2_f, axis=1)
         a = platform.actuator
         self.min_length = self.neutral_length - a.stroke * a.neutral_stroke_fraction
@@ -271,7 +272,15 @@ class PlatformKinematics:
         angular_rate : ndarray, shape (3,)
             ``w``, rad/s.
         """
-        k = skew(w)                               # w~ r = w x r (eq. 3.12)
-        per_metre = skew(wd)[:, 2] + (k @ k)[:, 2]    # (w_dot~ + w~ w~) z: acceleration per metre of h
+        # (w_dot~ + w~ w~) z with z = (0, 0, 1), the acceleration per metre of h (eq. 3.12:
+        # w~ r = w x r), and S g = F_T_S^T g, in plain floats (3-vectors: numpy's per-call
+        # cost would dominate)
+        w0, w1, w2 = (float(x) for x in w)
+        a0, a1, _ = (float(x) for x in wd)
+        per_metre = (a1 + w2 * w0, -a0 + w2 * w1, -(w1 * w1) - w0 * w0)
+        (t00, t01, t02), (t10, t11, t12), (t20, t21, t22) = np.asarray(t, dtype=float).tolist()
+        g0, g1, g2 = self._gravity
+        g_s = (t00 * g0 + t10 * g1 + t20 * g2, t01 * g0 + t11 * g1 + t21 * g2,
+               t02 * g0 + t12 * g1 + t22 * g2)
         accel = np.multiply.outer(np.asarray(height, dtype=float), per_metre)
-        return accel - t.T @ self.platform.geometry.gravity, w
+        return accel - g_s, w

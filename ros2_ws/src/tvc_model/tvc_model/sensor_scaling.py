@@ -77,13 +77,14 @@ class LinearScale:
         ndarray of int64
             Codes in [count_min, count_max], same shape as ``value``.
         """
-        v = np.clip(np.asarray(value, dtype=float), self.si_min, self.si_max)
+        # np.minimum(np.maximum()) is np.clip (NaN passes through both) at a fraction of its call cost
+        v = np.minimum(np.maximum(np.asarray(value, dtype=float), self.si_min), self.si_max)
         c = np.rint((v - self.offset) / self.lsb)
-        return np.clip(c, self.count_min, self.count_max).astype(np.int64)
+        return np.minimum(np.maximum(c, self.count_min), self.count_max).astype(np.int64)
 
     def to_si(self, counts) -> np.ndarray:
         """SI value(s) of converter codes (codes outside the range are clipped first)."""
-        c = np.clip(np.asarray(counts, dtype=float), self.count_min, self.count_max)
+        c = np.minimum(np.maximum(np.asarray(counts, dtype=float), self.count_min), self.count_max)
         return self.offset + self.lsb * c
 
     def quantize(self, value) -> np.ndarray:

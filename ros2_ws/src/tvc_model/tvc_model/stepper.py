@@ -130,18 +130,18 @@ class SpoolMotion:
         d.setflags(write=False)
         a.setflags(write=False)
         times = np.concatenate([[0.0], np.cumsum(d)])
-        vel = np.empty(d.size + 1)
-        ang = np.empty(d.size + 1)
-        vel[0], ang[0] = self.start_velocity, self.start_angle
-        for k in range(d.size):
-            vel[k + 1] = vel[k] + a[k] * d[k]
-            ang[k + 1] = ang[k] + vel[k] * d[k] + 0.5 * a[k] * d[k] ** 2
-        for name, value in (('durations', d), ('accelerations', a), ('_times', times),
-                            ('_angles', ang), ('_velocities', vel)):
-            object.__setattr__(self, name, value)
         for name in ('start_angle', 'start_velocity', 'target_angle'):
             object.__setattr__(self, name, float(getattr(self, name)))
-        object.__setattr__(self, '_knots', (times.tolist(), ang.tolist(), vel.tolist(), a.tolist()))
+        # knots in plain floats (the same float64 arithmetic, without numpy's per-element cost)
+        dl, al = d.tolist(), a.tolist()
+        vel, ang = [self.start_velocity], [self.start_angle]
+        for k in range(len(dl)):
+            vel.append(vel[k] + al[k] * dl[k])
+            ang.append(ang[k] + vel[k] * dl[k] + 0.5 * al[k] * dl[k] ** 2)
+        for name, value in (('durations', d), ('accelerations', a), ('_times', times),
+                            ('_angles', np.array(ang)), ('_velocities', np.array(vel))):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, '_knots', (times.tolist(), ang, vel, al))
 
     @staticmethod
     def at_rest(angle: float) -> SpoolMotion:

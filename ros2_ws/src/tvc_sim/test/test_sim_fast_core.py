@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from tvc_model.params import load_platform
+from tvc_model.rotations import quaternion_from_matrix
 from tvc_sim import fast_core
 from tvc_sim.plant_model import PlantModel
 
@@ -46,8 +47,8 @@ def test_compiled_matches_python(joint, fluid, actuated):
         assert b.pressure_b == pytest.approx(a.pressure_b, rel=1e-7, abs=1e-2)
         hit = hit or bool(np.any(a.at_end_stop))
         # every output of the state, computed in C or in Python
-        for name in ('qdd', 'rotation', 'omega', 'omega_dot', 'lengths', 'velocities', 'forces',
-                     'friction', 'table_centre'):
+        for name in ('qdd', 'rotation', 'orientation', 'omega', 'omega_dot', 'lengths', 'velocities',
+                     'forces', 'friction', 'table_centre'):
             assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-6, abs=1e-6), name
         for name in ('theta', 'phi', 'alpha', 'beta', 'spin_rate', 'base_moment_z',
                      'base_moment_z_total', 'kinetic_energy', 'potential_energy'):
@@ -95,3 +96,15 @@ def test_falls_back_to_python_without_a_compiler(tmp_path):
                          timeout=60)
     assert out.returncode == 0, out.stderr
     assert 'fallback ok' in out.stdout
+
+
+@pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
+def test_core_quaternion_is_the_rotations_quaternion(joint):
+    """The orientation the core computes is tvc_model.rotations.quaternion_from_matrix of its
+    rotation (scipy's branch choice, w >= 0), over tilts that take every branch."""
+    model = PlantModel(load_platform(), joint, 'load1', compiled=True)
+    rng = np.random.default_rng(3)
+    for q in [np.zeros(2)] + [rng.uniform(-3.0, 3.0, 2) for _ in range(200)]:
+        model.reset(q, np.zeros(2))
+        s = model.state
+        assert s.orientation == pytest.approx(quaternion_from_matrix(s.rotation), abs=1e-15)

@@ -90,3 +90,29 @@ def test_homokinetic_is_regular_at_the_vertical(platform):
     model = PlantModel(platform, 'homokinetic', 'none')
     s = model.advance(0.1, lambda t: np.vstack([0.05 + 0 * np.atleast_1d(t), 0.05 + 0 * np.atleast_1d(t)]))
     assert np.all(np.isfinite(s.q)) and s.theta > 0.0
+
+
+def test_compressible_chamber_solves_take_a_few_newton_steps(platform, monkeypatch):
+    """Each compressible chamber pressure costs a few residual evaluations (Newton from the
+    previous iterate): a Newton step within the tolerance ends the solve even when it rounds to
+    nothing at the bracket's edge, instead of bisecting back from there (about 9 evaluations on
+    average before); the count the compiled twin's speed rests on."""
+    from tvc_sim import plant_model as pm
+    counts = []
+    root = pm._monotone_root
+
+    def counted(residual, guess, floor):
+        n = [0]
+
+        def r(x):
+            n[0] += 1
+            return residual(x)
+        out = root(r, guess, floor)
+        counts.append(n[0])
+        return out
+    monkeypatch.setattr(pm, '_monotone_root', counted)
+    model = PlantModel(platform, 'gimbaled', 'load1', 'compressible', compiled=False)
+    for k in range(8):
+        model.advance(0.02, lambda t, k=k: 0.08 * np.vstack([np.sin(12.0 * (0.02 * k + np.atleast_1d(t))),
+                                                             np.cos(12.0 * (0.02 * k + np.atleast_1d(t)))]))
+    assert len(counts) > 500 and np.mean(counts) < 4.0

@@ -221,3 +221,65 @@ def test_dlpf_attenuates_a_rate_at_the_nyquist_frequency():
     amp = 1.0
     out = [model.read(state(qd=(amp * (-1) ** k, 0.0))).imu['lower'].gyro[0] for k in range(60)]
     assert 0.1 < np.max(np.abs(out[30:])) < 0.6
+
+
+def _reference_read(model, scaling, rng, forces, rates, state):
+    """The frame converted sensor by sensor, each with its own scale and noise draw (the
+    definition the stacked conversion of SensorModel.read must reproduce)."""
+    imu, s = {}, PLATFORM.sensors
+    for i, name in enumerate(IMU_NAMES):
+        f = forces[i] + model.accel_bias[i] + rng.normal(0.0, s.imu.accel_noise_sigma, 3)
+        w = rates[i] + model.gyro_bias[i] + rng.normal(0.0, s.imu.gyro_noise_sigma, 3)
+        imu[name] = (scaling.accel.to_counts(f), scaling.gyro.to_counts(w))
+    enc = scaling.encoder.to_counts(np.array([state.alpha, state.beta]))
+    adc = scaling.pressures_to_adc(state.pressure_a, state.pressure_b, state.supply_pressure)
+    lc = scaling.load_cell.to_counts(np.asarray(state.forces) + rng.normal(0.0, s.load_cell.noise, 2))
+    return imu, enc, adc, scaling.adc_to_pressures(adc), lc
+
+
+@pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
+def test_stacked_frame_equals_each_sensor_converted_on_its_own(joint):
+    """The one-pass conversion (one scale over 21 channels, one noise draw) gives the codes and SI
+    of converting each sensor with its own scale and draws, from the same generator state."""
+    model = SensorModel(PLATFORM, seed=11, joint=joint, dlpf=False)
+    reference_rng = np.random.default_rng(11)
+    reference_rng.normal(0.0, 1.0, 12)                  # the biases drawn at construction
+    rng = np.random.default_rng(4)
+    for _ in range(30):
+        q = rng.uniform(-0.3, 0.3, 2)
+        st = state(q=q, qd=rng.normal(0, 2, 2), qdd=rng.normal(0, 40, 2), forces=rng.uniform(-3e3, 3e3, 2),
+                   pa=rng.uniform(-1e5, 2e6, 2), pb=rng.uniform(0, 2e6, 2), ps=float(rng.uniform(0, 2e6)))
+        if joint == 'homokinetic':
+            st.alpha, st.beta = model.kinematics.joint.gimbal_angles(q)
+        forces, rate = model.ideal_imu(st)
+        r = model.read(st)
+        imu, enc, adc, (pa, pb, ps), lc = _reference_read(model, model.scaling, reference_rng, forces,
+                                                          np.vstack([rate, rate]), st)
+        for name in IMU_NAMES:
+            np.testing.assert_array_equal(r.imu[name].accel_counts, imu[name][0])
+            np.testing.assert_array_equal(r.imu[name].gyro_counts, imu[name][1])
+            np.testing.assert_allclose(r.imu[name].accel, model.scaling.accel.to_si(imu[name][0]), rtol=1e-12)
+            np.testing.assert_allclose(r.imu[name].gyro, model.scaling.gyro.to_si(imu[name][1]), rtol=1e-12)
+        np.testing.assert_array_equal(r.encoder_counts, enc)
+        np.testing.assert_allclose(r.encoder_angles, model.scaling.encoder.to_si(enc), rtol=1e-12)
+        np.testing.assert_array_equal(r.adc_counts, adc)
+        np.testing.assert_allclose(r.pressure_a, pa, rtol=1e-12)
+        np.testing.assert_allclose(r.pressure_b, pb, rtol=1e-12)
+        assert r.supply_pressure == pytest.approx(ps, rel=1e-12)
+        np.testing.assert_array_equal(r.load_cell_counts, lc)
+        np.testing.assert_allclose(r.forces, model.scaling.load_cell.to_si(lc), rtol=1e-12)
+
+
+@pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
+def test_ideal_imu_from_the_plant_state_equals_the_joint_kinematics(joint):
+    """A PlantState's rotation, omega and omega_dot give the specific forces and rate of the
+    kinematics evaluated at its q, qd, qdd (to round-off)."""
+    from tvc_sim.plant_model import PlantModel
+    plant = PlantModel(PLATFORM, joint, 'load1')
+    model = SensorModel(PLATFORM, seed=0, joint=joint)
+    for k in range(10):
+        s = plant.advance(0.02, lambda t, k=k: np.full((2, np.size(t)), 0.05 * (-1) ** k))
+        f_state, w_state = model.ideal_imu(s)
+        f_q, w_q = model.ideal_imu(state(q=s.q, qd=s.qd, qdd=s.qdd))
+        np.testing.assert_allclose(f_state, f_q, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(w_state, w_q, rtol=1e-12, atol=1e-14)

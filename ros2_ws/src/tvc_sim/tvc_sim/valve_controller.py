@@ -94,14 +94,20 @@ class ValveController:
     # --- commands ------------------------------------------------------------
     def continues(self, spool: SpoolSchedule, t: float, motion: SpoolMotion) -> bool:
         """Whether ``motion`` from time ``t`` (s) continues ``spool``'s motion (module docstring)."""
+        return self._continuation(spool, t, motion) is not None
+
+    def _continuation(self, spool: SpoolSchedule, t: float, motion: SpoolMotion) -> SpoolMotion | None:
+        """``motion`` run from ``spool``'s state at ``t`` (s) when it continues that motion, else None."""
         tol = self.tolerance
         p, v = spool.state(t)
         if abs(motion.start_angle - p) > tol.angle or abs(motion.start_velocity - v) > tol.velocity:
-            return False
+            return None
         run = self._from_state(motion, p, v)
         end = run.duration()
         end_p, end_v = run.state(np.nextafter(end, 0.0)) if end > 0.0 else (p, v)
-        return abs(end_p - run.target_angle) <= tol.angle and abs(end_v) <= tol.velocity
+        if abs(end_p - run.target_angle) <= tol.angle and abs(end_v) <= tol.velocity:
+            return run
+        return None
 
     def execute(self, t: float, motions: list[SpoolMotion]) -> int:
         """Execute one valid command's profiles from time ``t`` (s); returns how many were re-synchronised.
@@ -110,9 +116,9 @@ class ValveController:
         """
         resynchronised = 0
         for spool, motion in zip(self.spools, motions):
-            if self.continues(spool, t, motion):
-                p, v = spool.state(t)
-                spool.command(t, self._from_state(motion, p, v))
+            run = self._continuation(spool, t, motion)
+            if run is not None:
+                spool.command(t, run)
             else:
                 resynchronised += 1
                 spool.retarget(t, motion.target_angle)
