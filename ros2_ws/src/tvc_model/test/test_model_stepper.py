@@ -432,3 +432,23 @@ def test_acceleration_band_extrapolates_to_the_thesis_corner():
     slope, intercept = np.polyfit(0.5 / f, np.sqrt(pp), 1)
     assert slope == pytest.approx(math.sqrt(A) / 2, rel=0.01)
     assert 0.5 / (-intercept / slope) == pytest.approx(76.9, rel=0.01)
+
+
+def test_scalar_state_equals_the_array_state():
+    """SpoolMotion.state on a float (plain-float path) gives exactly the array path's values,
+    before the start, at and between the knots and after the end."""
+    rng = np.random.default_rng(6)
+    planner = StepperPlanner(VALVE)
+    t0 = 0.0
+    for _ in range(40):
+        target = quantize_target(VALVE, float(rng.uniform(-0.2, 0.2)))
+        m = planner.plan(t0, target)
+        knots = np.concatenate([[0.0], np.cumsum(m.durations)])
+        times = np.concatenate([[-1e-3], knots, rng.uniform(-0.01, m.duration() + 0.01, 50),
+                                [m.duration() + 1.0]])
+        pos, vel = m.state(times)
+        for t, p, v in zip(times.tolist(), pos, vel):
+            assert m.state(t) == (p, v)
+        t0 += float(rng.uniform(0.005, 0.05))
+    rest = SpoolMotion.at_rest(0.3)
+    assert rest.state(1.0) == (0.3, 0.0) and rest.state(np.array([1.0]))[0][0] == 0.3

@@ -11,8 +11,10 @@ It creates no publisher: a node creates its own (plain or lifecycle) from
 
 from __future__ import annotations
 
+import array
 import math
 
+import numpy as np
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from tvc_interfaces.msg import ActuatorState
@@ -78,7 +80,7 @@ class HardwareMessages:
         """``gimbal/joint_states``: the encoder angles (alpha, beta), rad."""
         m = self._joints
         m.header.stamp = stamp
-        m.position = [float(angles[0]), float(angles[1])]
+        m.position = array.array('d', (float(angles[0]), float(angles[1])))   # the setter's fast path
         return m
 
     def actuators(self, stamp, pressure_a, pressure_b, supply_pressure, force,
@@ -89,9 +91,15 @@ class HardwareMessages:
         """
         m = self._actuators
         m.header.stamp = stamp
-        m.pressure_a = [float(x) for x in pressure_a]
-        m.pressure_b = [float(x) for x in pressure_b]
+        # float64[2] fields take a float64 array of 2 as it is (a list is checked element by element)
+        m.pressure_a = _pair(pressure_a)
+        m.pressure_b = _pair(pressure_b)
         m.supply_pressure = float(supply_pressure)
-        m.force = [float(x) for x in force]
-        m.spool_angle = [float(x) for x in spool_angle]
+        m.force = _pair(force)
+        m.spool_angle = _pair(spool_angle)
         return m
+
+
+def _pair(values) -> np.ndarray:
+    """A ``float64[2]`` field's value: a new float64 array of shape (2,); ValueError otherwise."""
+    return np.array(values, dtype=np.float64).reshape(2)

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -14,7 +15,10 @@ from sensor_msgs.msg import Imu, JointState
 from tvc_interfaces.msg import ActuatorState, GroundTruth, SpoolProfile, ValveCommand
 
 from tvc_model.params import load_platform
+from tvc_model.rotations import quaternion_from_matrix
 from tvc_model.stepper import SpoolMotion, StepperPlanner, trajectory_violations
+from tvc_sim.ground_truth import GroundTruthMessages
+from tvc_sim.plant_model import PlantModel
 from tvc_sim.plant_node import PlantNode
 from tvc_testing.fixtures import spin_until
 
@@ -298,3 +302,23 @@ def test_seal_limit_exceedance_is_an_error_on_diagnostics(node_factory, executor
     sampled = max(max(*m.pressure_a, *m.pressure_b) for m in rig.truth) / 1e5
     assert peak >= sampled
     assert any(float(values[f'HA{i}_{c}_above_s']) > 0.0 for i in (1, 2) for c in 'AB')
+
+
+def test_ground_truth_message_refilled_from_each_state():
+    """The one GroundTruth message the plant refills carries each new state's values (the
+    quaternion is the rotation's), nothing left over from the previous one."""
+    plant = PlantModel(load_platform(), 'homokinetic', 'load1')
+    build = GroundTruthMessages('base_link')
+    for k in range(3):
+        s = plant.advance(0.02, lambda t, k=k: np.full((2, np.size(t)), 0.1 * (k + 1)))
+        g = build(s, Time(sec=k, nanosec=5))
+        assert g.header.stamp.sec == k and g.header.frame_id == 'base_link'
+        assert g.attitude.header.stamp.sec == k and g.attitude.source == g.attitude.SOURCE_GROUND_TRUTH
+        q = g.attitude.orientation
+        assert [q.x, q.y, q.z, q.w] == pytest.approx(quaternion_from_matrix(s.rotation).tolist(), abs=1e-15)
+        assert (g.attitude.theta, g.attitude.phi, g.attitude.alpha, g.attitude.beta) == (
+            s.theta, s.phi, s.alpha, s.beta)
+        assert list(g.actuator_length) == s.lengths.tolist() and list(g.spool_angle) == s.spool.tolist()
+        assert list(g.pressure_a) == s.pressure_a.tolist() and list(g.pressure_b) == s.pressure_b.tolist()
+        assert (g.rotation_vector.x, g.rotation_vector.y) == tuple(s.q.tolist())
+        assert g.table_centre.z == s.table_centre[2] and g.kinetic_energy == s.kinetic_energy

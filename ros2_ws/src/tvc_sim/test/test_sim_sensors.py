@@ -9,6 +9,7 @@ import pytest
 
 from tvc_model.params import load_platform
 from tvc_model.rotations import gimbal_matrix
+from tvc_sim.plant_model import PlantModel
 from tvc_sim.sensors import IMU_NAMES, SensorModel
 
 PLATFORM = load_platform()
@@ -274,7 +275,6 @@ def test_stacked_frame_equals_each_sensor_converted_on_its_own(joint):
 def test_ideal_imu_from_the_plant_state_equals_the_joint_kinematics(joint):
     """A PlantState's rotation, omega and omega_dot give the specific forces and rate of the
     kinematics evaluated at its q, qd, qdd (to round-off)."""
-    from tvc_sim.plant_model import PlantModel
     plant = PlantModel(PLATFORM, joint, 'load1')
     model = SensorModel(PLATFORM, seed=0, joint=joint)
     for k in range(10):

@@ -2,7 +2,9 @@
 
 The BDF2 step of :class:`tvc_sim.plant_model.PlantModel` costs about 0.2 ms
 per step in Python, so at the required <= 2 ms step the model runs at only
-~10x real time; the same step in C runs at more than 100x.  The C file is a
+~10x real time; in C a 20 ms period (ten steps and the outputs, one call)
+costs about 10 us incompressible and 17 us compressible, and the model runs
+at several hundred times real time (bench_sim_model.py).  The C file is a
 line-by-line transcription of ``PlantModel._step``/``_solve`` and of the
 kinematics, dynamics and hydraulics it calls; test_sim_fast_core.py keeps the
 two in agreement to 1e-7.  The library is compiled with the system C compiler

@@ -689,19 +689,19 @@ class PlantModel:
 
     def _compiled_state(self, o: np.ndarray) -> PlantState:
         """PlantState from the core's state array and its output array ``o`` (layout in :mod:`tvc_sim.fast_core`)."""
-        st = self._st
-        q, rot = st[0:2].copy(), o[12:21].reshape(3, 3)
-        z = o[14:21:3]
+        st, v = self._st, o.tolist()       # the scalars as floats in one conversion
+        q = st[0:2].copy()
+        z = (v[14], v[17], v[20])          # table axis, third column of F_T_S
         theta, phi = theta_phi_from_axis(z)
         alpha, beta = (float(q[0]), float(q[1])) if self._gimbaled else gimbal_angles_from_axis(z)
         return PlantState(
-            t=self._t, q=q, qd=st[2:4].copy(), qdd=o[57:59], rotation=rot, orientation=o[67:71],
-            omega=o[30:33], omega_dot=o[59:62], theta=theta, phi=phi, alpha=alpha, beta=beta,
-            spin_rate=float(o[32]), lengths=o[10:12], velocities=o[45:47], forces=o[47:49],
-            friction=o[49:51], pressure_a=o[51:53], pressure_b=o[53:55], supply_pressure=float(st[20]),
-            spool=self._spool.copy(), at_end_stop=o[55:57] > 0.5, base_moment_z=float(o[62]),
-            base_moment_z_total=float(o[63]), kinetic_energy=float(o[64]), potential_energy=float(o[65]),
-            table_centre=z * self.platform.geometry.table_centre_height)
+            t=self._t, q=q, qd=st[2:4].copy(), qdd=o[57:59], rotation=o[12:21].reshape(3, 3),
+            orientation=o[67:71], omega=o[30:33], omega_dot=o[59:62], theta=theta, phi=phi,
+            alpha=alpha, beta=beta, spin_rate=v[32], lengths=o[10:12], velocities=o[45:47],
+            forces=o[47:49], friction=o[49:51], pressure_a=o[51:53], pressure_b=o[53:55],
+            supply_pressure=float(st[20]), spool=self._spool.copy(), at_end_stop=o[55:57] > 0.5,
+            base_moment_z=v[62], base_moment_z_total=v[63], kinetic_energy=v[64], potential_energy=v[65],
+            table_centre=o[14:21:3] * self.platform.geometry.table_centre_height)
 
 
 def _monotone_root(residual, guess: float, floor: float) -> tuple[float, bool]:
