@@ -55,6 +55,8 @@ IMU_NAMES = ('lower', 'upper')
 # The frame's channels, in the order of SensorModel's stacked scale.
 _ACCEL, _GYRO, _ENCODER = slice(0, 6), slice(6, 12), slice(12, 14)   # accel, gyro: lower then upper
 _PRESSURE, _LOAD_CELL = slice(14, 19), slice(19, 21)                 # pressures: ADC_CHANNELS order
+_PRESSURE_A, _PRESSURE_B, _SUPPLY = slice(14, 18, 2), slice(15, 18, 2), 18   # HA1 then HA2; supply
+_IMU_CHANNELS = (('lower', slice(0, 3), slice(6, 9)), ('upper', slice(3, 6), slice(9, 12)))
 _CHANNELS = 21
 # Where each of the frame's standard normals goes: drawn per IMU (accel 3, gyro 3), then the load cells.
 _NOISE_ORDER = np.array([0, 1, 2, 6, 7, 8, 3, 4, 5, 9, 10, 11, 19, 20])
@@ -199,29 +201,23 @@ class SensorModel:
         SensorReading
         """
         forces, rate = self.ideal_imu(state)
-        rates = np.vstack([rate, rate])
-        if self._filters is not None:
-            forces = self._filters[0](forces.ravel()).reshape(2, 3)
-            rates = self._filters[1](rates.ravel()).reshape(2, 3)
+        rates = np.concatenate((rate, rate))
         v = np.empty(_CHANNELS)
-        v[_ACCEL], v[_GYRO] = forces.ravel(), rates.ravel()
+        if self._filters is not None:
+            v[_ACCEL], v[_GYRO] = self._filters[0](forces.ravel()), self._filters[1](rates)
+        else:
+            v[_ACCEL], v[_GYRO] = forces.ravel(), rates
         v[_ENCODER] = state.alpha, state.beta
-        pa, pb = np.asarray(state.pressure_a, dtype=float), np.asarray(state.pressure_b, dtype=float)
-        v[_PRESSURE] = pa[0], pb[0], pa[1], pb[1], state.supply_pressure
+        v[_PRESSURE_A], v[_PRESSURE_B], v[_SUPPLY] = state.pressure_a, state.pressure_b, state.supply_pressure
         v[_LOAD_CELL] = state.forces
-        noise = np.zeros(_CHANNELS)
-        noise[_NOISE_ORDER] = self._rng.standard_normal(_NOISE_ORDER.size) * self._noise_sigma
         v += self._bias       # (true + bias) + noise, as for each sensor on its own
-        v += noise
+        v[_NOISE_ORDER] += self._rng.standard_normal(_NOISE_ORDER.size) * self._noise_sigma
         counts = self._frame_scale.to_counts(v)
         si = self._frame_scale.to_si(counts)
-        imu = {name: ImuReading(counts[_ACCEL][3 * i:3 * i + 3], counts[_GYRO][3 * i:3 * i + 3],
-                                si[_ACCEL][3 * i:3 * i + 3], si[_GYRO][3 * i:3 * i + 3])
-               for i, name in enumerate(IMU_NAMES)}
+        imu = {name: ImuReading(counts[a], counts[g], si[a], si[g]) for name, a, g in _IMU_CHANNELS}
         adc = np.zeros(ADC_CHANNEL_COUNT, dtype=np.int64)
         adc[_ADC_INDEX] = counts[_PRESSURE]
-        p = si[_PRESSURE]
         return SensorReading(imu=imu, encoder_counts=counts[_ENCODER], encoder_angles=si[_ENCODER],
-                             adc_counts=adc, pressure_a=p[[0, 2]], pressure_b=p[[1, 3]],
-                             supply_pressure=float(p[4]), load_cell_counts=counts[_LOAD_CELL],
+                             adc_counts=adc, pressure_a=si[_PRESSURE_A], pressure_b=si[_PRESSURE_B],
+                             supply_pressure=float(si[_SUPPLY]), load_cell_counts=counts[_LOAD_CELL],
                              forces=si[_LOAD_CELL])
