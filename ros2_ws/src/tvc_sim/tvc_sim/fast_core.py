@@ -2,7 +2,9 @@
 
 The BDF2 step of :class:`tvc_sim.plant_model.PlantModel` costs about 0.2 ms
 per step in Python, so at the required <= 2 ms step the model runs at only
-~10x real time; the same step in C runs at more than 100x.  The C file is a
+~10x real time; in C a 20 ms period (ten steps and the outputs, one call)
+costs about 10 us incompressible and 17 us compressible, and the model runs
+at several hundred times real time (bench_sim_model.py).  The C file is a
 line-by-line transcription of ``PlantModel._step``/``_solve`` and of the
 kinematics, dynamics and hydraulics it calls; test_sim_fast_core.py keeps the
 two in agreement to 1e-7.  The library is compiled with the system C compiler
@@ -25,9 +27,12 @@ q[2], qd[2], p[4], previous q[2], qd[2], p[4], previous step, history valid,
 qdd[2], p_s, previous p_s, chamber peaks over the call[4], time above the seal
 limit over the call[4].  ``tvc_terms`` fills 45 doubles: M[2x2], bias[2], J_l[2x2], lengths[2],
 F_T_S[3x3], J_w[3x2], J_w_dot q_dot[3], w[3], C3 in F[2x3], axes[2x3] (row-major);
-``tvc_outputs`` fills 67: those, then speeds[2], forces[2], friction[2], p_A[2],
-p_B[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z (joint, total),
-kinetic and potential energy, spare.
+``tvc_outputs`` fills 71 (``tvc_layout(2)``): those, then speeds[2], forces[2], friction[2],
+p_A[2], p_B[2], at_end_stop[2], qdd[2], omega_dot[3], base moment z (joint,
+total), kinetic and potential energy, spare, the orientation quaternion (x, y,
+z, w; w >= 0).  ``tvc_advance_outputs`` is ``tvc_advance`` followed by
+``tvc_outputs`` at the last spool angles: one control period in one call, so
+the per-period cost is one crossing of the ctypes boundary.
 """
 
 from __future__ import annotations
@@ -108,7 +113,7 @@ def compile_cached(sources, stem: str, flags=(), suffix: str = '.so', depends=()
 
 
 def _build() -> ctypes.CDLL:
-    target = compile_cached([SOURCE], '_plant_step', ['-O2', '-shared', '-fPIC'], libs=['-lm'])
+    target = compile_cached([SOURCE], '_plant_step', ['-O3', '-fno-math-errno', '-shared', '-fPIC'], libs=['-lm'])
     lib = ctypes.CDLL(str(target))
     lib.tvc_layout.argtypes = [ctypes.c_int]
     lib.tvc_layout.restype = ctypes.c_int
@@ -118,6 +123,9 @@ def _build() -> ctypes.CDLL:
     lib.tvc_terms.restype = None
     lib.tvc_outputs.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
     lib.tvc_outputs.restype = None
+    lib.tvc_advance_outputs.argtypes = [_DOUBLES, _DOUBLES, ctypes.c_int, _DOUBLES, _DOUBLES, _DOUBLES,
+                                        _DOUBLES]
+    lib.tvc_advance_outputs.restype = None
     return lib
 
 
