@@ -264,7 +264,8 @@ def main(args: list[str] | None = None) -> int:
     params = parse_record_args(remove_ros_args(argv)[1:])
     overrides = [Parameter(k, value=v) for k, v in params.items()]
     return run(lambda: BagRecorder(parameter_overrides=overrides), 'record', argv,
-               finish=_finish, errors=(OSError,), error_label='error')
+               finish=_finish, errors=(OSError,), error_label='error',
+               executor='single')   # the EventsExecutor fails (SystemError) taking a raw message with its info
 
 
 if __name__ == '__main__':

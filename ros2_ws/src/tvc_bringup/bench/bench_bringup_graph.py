@@ -1,30 +1,56 @@
-"""Whole-graph figures: lock-step real-time factor, real-time latency and jitter, CPU and memory per node.
+"""Whole-graph figures against their floor: lock-step step time, wakes and compute per node, real-time latency.
 
 Runs the simulation graph (homokinetic, load 1, circle, P controller,
 complementary filter) as separate processes, as `tvc_bringup graph` does, and
-composed in one process (`tvc_bringup composed`, rclpy's EventsExecutor),
-observed by an in-process LatencyProbe on a private DDS domain.
+composed in one process (`tvc_bringup composed`), observed by an in-process
+LatencyProbe on a private DDS domain.  The executor is the nodes' own
+(:mod:`tvc_runtime.runner`; ``TVC_EXECUTOR=single`` measures the standard one).
+
+The floor, in the same run: first the hop (:mod:`hop_floor`: between
+processes on shared memory and UDPv4, and within one process), then a lock-step
+run with every node's callbacks timed (:mod:`tvc_runtime.callback_stats`,
+thread CPU time).  A lock-step step's critical path is four hops, plant ->
+estimator -> controller -> planner -> plant (the trajectory publishes each
+setpoint a period ahead, the rig markers are off the loop), and on it the
+callback of each of those nodes that answers its input; the floor is
+``4 x hop p50 + the sum of those callbacks' CPU p50``, and
+``*_lockstep_floor_ratio`` the measured step time over it.
+``*_<node>_wakes_per_step`` counts every callback of the node (its /clock
+time source, timers) per step.
 """
 import os
+import sys
+import tempfile
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
 from tvc_bringup import process_stats
 from tvc_bringup.ament import share_directory
-from tvc_bringup.graph import NodeSpec, simulation_graph
+from tvc_bringup.graph import SOURCE_INPUT, NodeSpec, simulation_graph
 from tvc_bringup.latency_probe_node import LatencyProbe
 from tvc_bringup.launcher import Graph, parse_launch_arguments
+from tvc_runtime import callback_stats
+from tvc_runtime.runner import make_executor
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import hop_floor  # noqa: E402
 
 DOMAIN = 77
+HOP_DOMAIN = 74                 # and the two after it
+# the node of each hop of a lock-step step and the input its answering callback takes
+CRITICAL_PATH = (('plant', 'valves/command'), ('estimator', SOURCE_INPUT['estimator']),
+                 ('controller', 'attitude'), ('planner', 'valves/demand'))
 
 
-def run(args, wall_limit, sample_after=None, composed=False):
+def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None):
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    if stats_dir is not None:
+        env[callback_stats.ENV] = str(stats_dir)
     opts = parse_launch_arguments(args)
     specs = ([NodeSpec('tvc_bringup', 'composed', 'composed', arguments=list(args), required=True)] if composed
              else simulation_graph(opts, share_directory))
@@ -32,7 +58,7 @@ def run(args, wall_limit, sample_after=None, composed=False):
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     probe = LatencyProbe(namespace=opts.namespace, context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
+    ex = make_executor(context=ctx)
     ex.add_node(probe)
     stop = threading.Event()
     spinner = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
@@ -61,12 +87,44 @@ def run(args, wall_limit, sample_after=None, composed=False):
     return probe, stats
 
 
-def report(prefix, composed):
-    # the RTF is taken between the first and the last /clock the probe sees: a run of a few wall
-    # seconds, so that the probe's discovery of the plant is a small part of it
+def node_calls(stats_dir) -> dict[str, dict[str, np.ndarray]]:
+    """``{node base name: {callback label: CPU s per call}}`` of a run's callback stats."""
+    return {node.rsplit('/', 1)[-1]: {label: np.asarray(t) for label, t in calls.items()}
+            for node, calls in callback_stats.load(stats_dir).items()}
+
+
+def handler(calls: dict[str, np.ndarray], topic: str) -> np.ndarray:
+    """The CPU times of the subscription callback on ``topic`` (empty if the node has none)."""
+    found = [t for label, t in calls.items() if label.startswith('sub ') and label.endswith('/' + topic)]
+    return found[0] if found else np.empty(0)
+
+
+def report(prefix, composed, hop_p50):
+    # a run of a few wall seconds, so that the probe's discovery of the plant is a small part of it
     duration = 30.0 if composed else 10.0
-    probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed)
+    with tempfile.TemporaryDirectory() as stats_dir:
+        probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed,
+                       stats_dir=stats_dir)
+        calls = node_calls(stats_dir)
+    step = probe.step_time()
     print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
+    print(f'{prefix}_lockstep_step_time: {step * 1e3:.3f} ms')
+    steps = handler(calls.get('plant', {}), 'valves/command').size
+    if steps:
+        for node in sorted(calls):
+            n = sum(t.size for t in calls[node].values())
+            cpu = sum(t.sum() for t in calls[node].values())
+            print(f'{prefix}_{node}_wakes_per_step: {n / steps:.2f} 1')
+            print(f'{prefix}_{node}_callback_cpu_per_step: {cpu / steps * 1e3:.3f} ms')
+    compute = [handler(calls.get(node, {}), topic) for node, topic in CRITICAL_PATH]
+    if all(t.size for t in compute):
+        for (node, _), t in zip(CRITICAL_PATH, compute):
+            print(f'{prefix}_{node}_step_compute_p50: {np.percentile(t, 50) * 1e3:.3f} ms')
+        work = sum(float(np.percentile(t, 50)) for t in compute)
+        floor = len(CRITICAL_PATH) * hop_p50 + work
+        print(f'{prefix}_lockstep_critical_compute: {work * 1e3:.3f} ms')
+        print(f'{prefix}_lockstep_floor: {floor * 1e3:.3f} ms')
+        print(f'{prefix}_lockstep_floor_ratio: {step / floor:.2f} x')
 
     probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=14.0, sample_after=4.0, composed=composed)
     lat = probe.latencies()
@@ -83,8 +141,9 @@ def report(prefix, composed):
 
 
 def main():
-    report('graph', composed=False)
-    report('graph_composed', composed=True)
+    hop = hop_floor.report(HOP_DOMAIN)
+    report('graph', composed=False, hop_p50=hop['rclpy_hop'])
+    report('graph_composed', composed=True, hop_p50=hop['rclpy_hop_inprocess'])
 
 
 if __name__ == '__main__':

@@ -29,11 +29,10 @@ from typing import Sequence
 import rclpy
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from tvc_runtime.runner import INVALID_PARAMETERS, StopRequest
+from tvc_runtime import callback_stats
+from tvc_runtime.runner import EXECUTOR_ENV, EXECUTORS, INVALID_PARAMETERS, StopRequest, executor_kind
 
 from .ament import share_directory
 from .graph import NodeSpec, simulation_graph
@@ -52,7 +51,6 @@ NODE_CLASSES = {
 # run as processes of their own (see the module docstring; the live server's WebSocket threads stay
 # out of the control loop's process)
 SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'live')}
-EXECUTORS = {'events': EventsExecutor, 'single': SingleThreadedExecutor}
 DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
 
 
@@ -76,11 +74,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         description='The simulation graph (same nodes, names, parameters and remaps as graph sim) in one '
                     'process and one executor.')
     parser.add_argument('arguments', nargs='*', metavar='name:=value', help='launch arguments, as for graph sim')
-    parser.add_argument('--executor', choices=sorted(EXECUTORS), default='events',
-                        help='events: rclpy.experimental.EventsExecutor (default); single: SingleThreadedExecutor')
+    parser.add_argument('--executor', choices=sorted(EXECUTORS), default=None,
+                        help='events: rclpy.experimental.EventsExecutor (default, or the one '
+                             f'{EXECUTOR_ENV} names); single: SingleThreadedExecutor')
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_intermixed_args(argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv)
     try:
+        executor_class = EXECUTORS[executor_kind(args.executor)]
         opts = parse_launch_arguments(args.arguments, 'sim')
         specs = simulation_graph(opts, share_directory)
         separate = Graph([s for s in specs if (s.package, s.executable) in SEPARATE], opts.namespace)
@@ -107,7 +107,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         separate.shutdown()
         return INVALID_PARAMETERS
     plant = next(n for n, s in zip(nodes, specs) if s.executable == 'plant')
-    executor = EXECUTORS[args.executor](context=context)
+    stats = [callback_stats.instrument(node) for node in nodes]
+    executor = executor_class(context=context)
     for node in nodes:
         executor.add_node(node)
     try:
@@ -126,6 +127,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         context.try_shutdown()
         separate.shutdown()
         stop.ignore_further()
+        for s in stats:
+            callback_stats.finish(s)
     return 0
 
 

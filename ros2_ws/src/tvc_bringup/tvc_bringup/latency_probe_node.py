@@ -28,6 +28,7 @@ class LatencyProbe(Node):
         self.command_arrival: dict[int, float] = {}
         self.clock_first: tuple[float, float] | None = None   # (sim s, wall s)
         self.clock_last: tuple[float, float] | None = None
+        self.clock_count = 0      # /clock messages after clock_first
         self.create_subscription(Imu, sensor_topic, self._on_sensor, qos_profile_sensor_data)
         self.create_subscription(ValveCommand, 'valves/command', self._on_command, 10)
         self.create_subscription(Clock, '/clock', self._on_clock, 10)
@@ -40,8 +41,10 @@ class LatencyProbe(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         sample = (to_seconds(msg.clock), time.monotonic())
-        if self.clock_first is None:
-            self.clock_first = sample
+        if self.clock_first is None or sample[0] <= self.clock_first[0]:
+            self.clock_first, self.clock_count = sample, 0     # set 0 offered again: the run starts later
+        else:
+            self.clock_count += 1
         self.clock_last = sample
 
     def latencies(self) -> np.ndarray:
@@ -52,6 +55,12 @@ class LatencyProbe(Node):
     def sensor_intervals(self) -> np.ndarray:
         """Wall-clock intervals between consecutive sensor sets, s."""
         return np.diff(np.array(sorted(self.sensor_arrival.values())))
+
+    def step_time(self) -> float:
+        """Mean wall seconds from one /clock to the next (a lock-step step), s; NaN before two."""
+        if self.clock_count < 1 or self.clock_last[1] <= self.clock_first[1]:
+            return float('nan')
+        return (self.clock_last[1] - self.clock_first[1]) / self.clock_count
 
     def real_time_factor(self) -> float:
         """Sim seconds per wall second between the first and the last /clock seen."""

@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from tvc_runtime import callback_stats
 from tvc_testing.fixtures import ros_env
 
 NODE = '''
@@ -100,3 +101,24 @@ def test_the_finish_hook_runs_once_whatever_ends_the_run(ros_domain, ticks):
     assert out.count('finished after') == 1, out
     n = int(out.split('finished after ')[1].split()[0])
     assert (n >= 5) if ticks == 5 else (5 < n < ticks), out
+
+
+def test_an_unknown_executor_exits_2_with_the_reason(ros_domain):
+    env = dict(ros_env(ros_domain), TVC_EXECUTOR='threads')
+    proc = subprocess.run([sys.executable, '-c', NODE], env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "probe: unknown executor 'threads'" in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize('kind', ['events', 'single'])
+def test_callback_stats_time_every_call_on_either_executor(ros_domain, tmp_path, kind):
+    # TVC_CALLBACK_STATS: one CPU time per timer call, written when the node ends
+    env = dict(ros_env(ros_domain), TVC_EXECUTOR=kind, TVC_CALLBACK_STATS=str(tmp_path))
+    proc = subprocess.run([sys.executable, '-c', FINISHING, '20'], env=env, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0 and 'Traceback' not in proc.stderr, proc.stderr
+    ticks = int(proc.stdout.split('finished after ')[1].split()[0])
+    calls = callback_stats.load(tmp_path)
+    assert list(calls) == ['/probe']
+    (label, times), = calls['/probe'].items()
+    assert label == 'timer 0 0.01 s' and len(times) == ticks >= 20
+    assert all(0.0 <= t < 1.0 for t in times)

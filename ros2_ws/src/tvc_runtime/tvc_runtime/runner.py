@@ -16,6 +16,15 @@ shutdown path:
   :class:`tvc_model.params.ParameterError` is, or rclpy's ParameterException for
   a value outside its declared range) end the process with status 2 and one line
   on stderr naming the executable, as a command-line error does.
+* The executor is rclpy's C++ ``EventsExecutor`` (:data:`DEFAULT_EXECUTOR`):
+  the standard ``SingleThreadedExecutor`` rebuilds, in Python, a wait set of every
+  timer, subscription, service and QoS event of the node on each wake (about 2 ms of
+  CPU per lock-step step per node, more than the node's own compute).  The
+  ``executor`` argument of :func:`run` picks another one for a node that needs it,
+  and the environment variable :data:`EXECUTOR_ENV` overrides the default of the
+  others (``single`` to measure against the standard executor).  The loop is
+  ``spin_once`` with a :data:`POLL` timeout, not ``rclpy.spin``: the EventsExecutor's
+  ``spin`` busy-loops and stalls a lock-step graph.
 * A node can end its own run (a lock-step plant that reached its duration, a
   player at the end of its bag, a lifecycle node taken through ``shutdown``):
   ``done(node)`` returning true stops the loop as a signal does.
@@ -23,6 +32,7 @@ shutdown path:
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
@@ -30,13 +40,38 @@ from typing import Callable, Sequence
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+from . import callback_stats
 
 INVALID_PARAMETERS = 2     # exit status, the same as the other TVC commands give for bad input
 POLL = 0.05                # s between two looks at the stop flag (and at ``done``)
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+EXECUTORS = {'events': EventsExecutor, 'single': SingleThreadedExecutor}
+DEFAULT_EXECUTOR = 'events'
+EXECUTOR_ENV = 'TVC_EXECUTOR'   # overrides DEFAULT_EXECUTOR (not a node's own choice)
+
+
+def executor_kind(kind: str | None = None) -> str:
+    """``kind`` checked (a key of :data:`EXECUTORS`); None: :data:`EXECUTOR_ENV` or the default.
+
+    Raises
+    ------
+    ValueError
+        On an unknown kind.
+    """
+    kind = kind or os.environ.get(EXECUTOR_ENV) or DEFAULT_EXECUTOR
+    if kind not in EXECUTORS:
+        raise ValueError(f'unknown executor {kind!r} (one of {", ".join(sorted(EXECUTORS))})')
+    return kind
+
+
+def make_executor(kind: str | None = None, context=None) -> Executor:
+    """An executor of :func:`executor_kind` ``(kind)`` in ``context`` (ValueError on an unknown kind)."""
+    return EXECUTORS[executor_kind(kind)](context=context)
 
 
 class StopRequest:
@@ -90,7 +125,8 @@ def spin_for(executor, seconds: float, context=None) -> None:
 def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = None, *,
         done: Callable[[Node], bool] | None = None,
         finish: Callable[[Node, Callable[[float], None]], None] | None = None,
-        errors: tuple[type[BaseException], ...] = (), error_label: str = 'invalid parameters') -> int:
+        errors: tuple[type[BaseException], ...] = (), error_label: str = 'invalid parameters',
+        executor: str | None = None) -> int:
     """Run one node until SIGINT/SIGTERM, ``done(node)`` or an external shutdown.
 
     Parameters
@@ -111,12 +147,19 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
         Further constructor errors reported as invalid parameters (e.g. ``OSError``).
     error_label : str
         What the error line calls a constructor error (``name: error_label: reason``).
+    executor : str, optional
+        ``'events'`` or ``'single'`` (see :func:`make_executor`); None: the default.
 
     Returns
     -------
     int
         Exit status: 0 after a clean shutdown, :data:`INVALID_PARAMETERS` on invalid parameters.
     """
+    try:
+        kind = executor_kind(executor)
+    except ValueError as exc:
+        print(f'{name}: {exc}', file=sys.stderr, flush=True)
+        return INVALID_PARAMETERS
     stop = StopRequest().install()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
@@ -126,7 +169,8 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
         rclpy.try_shutdown()
         stop.ignore_further()
         return INVALID_PARAMETERS
-    executor = SingleThreadedExecutor()
+    stats = callback_stats.instrument(node)
+    executor = make_executor(kind)
     executor.add_node(node)
     try:
         while not stop.is_set() and rclpy.ok() and not (done is not None and done(node)):
@@ -143,4 +187,5 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
             executor.shutdown(timeout_sec=0)
             rclpy.try_shutdown()
             stop.ignore_further()
+            callback_stats.finish(stats)
     return 0

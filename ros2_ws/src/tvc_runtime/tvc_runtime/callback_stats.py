@@ -1,0 +1,72 @@
+"""How often a node's callbacks run and how much CPU each call takes (the graph bench's wakes and compute).
+
+Off unless the environment variable :data:`ENV` names a directory: then
+:func:`instrument` wraps every subscription and timer callback a node holds
+(its ``/clock`` subscription included) so that each call's thread CPU time
+(``time.thread_time``, s) is kept per callback, and :func:`write` leaves them
+in ``<dir>/<node>-<pid>.json`` when the node ends.  A lock-step step's wakes of a
+node are its calls divided by the steps; its compute is their CPU time.
+Subscriptions created after :func:`instrument` (the recorder's, the live
+server's) are not counted.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import time
+from pathlib import Path
+
+ENV = 'TVC_CALLBACK_STATS'
+
+
+class CallbackStats:
+    """Per-callback CPU times of one node, s; ``calls[label]`` is one entry a call."""
+
+    def __init__(self, node):
+        self.node = node.get_fully_qualified_name()
+        self.calls: dict[str, list[float]] = {}
+        for sub in node.subscriptions:
+            sub.callback = self._timed(f'sub {sub.topic_name}', sub.callback)
+        for k, timer in enumerate(node.timers):
+            timer.callback = self._timed(f'timer {k} {timer.timer_period_ns * 1e-9:g} s', timer.callback)
+
+    def _timed(self, label: str, callback):
+        times = self.calls.setdefault(label, [])
+        clock = time.thread_time
+
+        @functools.wraps(callback)      # the signature rclpy inspects (message info or not) stays
+        def timed(*args):
+            t0 = clock()
+            try:
+                return callback(*args)
+            finally:
+                times.append(clock() - t0)
+        return timed
+
+    def write(self, directory: str | os.PathLike) -> Path:
+        """Write ``{"node": ..., "calls": {label: [s, ...]}}``; returns the file."""
+        path = Path(directory) / f'{self.node.strip("/").replace("/", ".")}-{os.getpid()}.json'
+        path.write_text(json.dumps({'node': self.node, 'calls': self.calls}))
+        return path
+
+
+def instrument(node) -> CallbackStats | None:
+    """Time ``node``'s callbacks when :data:`ENV` is set (None otherwise)."""
+    return CallbackStats(node) if os.environ.get(ENV) else None
+
+
+def finish(stats: CallbackStats | None) -> None:
+    """Write ``stats`` to the :data:`ENV` directory (nothing when off)."""
+    if stats is not None:
+        stats.write(os.environ[ENV])
+
+
+def load(directory: str | os.PathLike) -> dict[str, dict[str, list[float]]]:
+    """Every node's calls written to ``directory``: ``{node: {label: [s, ...]}}``."""
+    out: dict[str, dict[str, list[float]]] = {}
+    for path in sorted(Path(directory).glob('*.json')):
+        data = json.loads(path.read_text())
+        out.setdefault(data['node'], {}).update(data['calls'])
+    return out
