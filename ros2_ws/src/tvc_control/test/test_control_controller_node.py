@@ -182,6 +182,21 @@ def test_stale_feedback_gives_a_null_demand(node_factory, executor):
     assert 'no attitude' in watchdog.reason and list(watchdog.output) == [0.0, 0.0]
 
 
+def test_sim_time_watchdog_runs_once_a_period_as_the_clock_advances(node_factory, executor):
+    # under sim time the watchdog is checked as the node clock takes each /clock (no timer of its
+    # own): /clock every quarter period still gives one null demand a period once attitudes stop
+    rig = Rig(node_factory, executor, controller='p', stale_periods=2)
+    rig.tick(1.0)
+    n = len(rig.demands)
+    for k in range(1, 41):                   # ten periods
+        rig.tick(1.0 + k * PERIOD / 4)
+    spin_for(executor, 0.2)
+    nulls = [d for d in rig.demands[n:] if d.status == ValveDemand.STATUS_STALE_FEEDBACK]
+    # stale once more than two periods passed without an attitude: 1.06 s to 1.20 s
+    assert 7 <= len(nulls) <= 9, [_seconds(d.header.stamp) for d in nulls]
+    np.testing.assert_allclose(np.diff([_seconds(d.header.stamp) for d in nulls]), PERIOD, atol=1e-6)
+
+
 def test_nan_inputs_are_rejected_and_counted(node_factory, executor):
     rig = Rig(node_factory, executor, controller='p')
     rig.tick(2.0)

@@ -22,7 +22,8 @@ valves within two periods), when no
 setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
-arriving.  Health on ``/diagnostics`` at about 1 Hz.
+arriving: a timer of one period, or under sim time a check once a period as
+the clock advances (a jump callback of the node clock, no executor wake of its own).  Health on ``/diagnostics`` at about 1 Hz.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from __future__ import annotations
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
@@ -78,7 +80,15 @@ class ControllerNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
         self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
-        self.create_timer(self._period, self._watchdog)
+        if self.get_parameter('use_sim_time').value:
+            # sim time (lock-step): checked as the time source takes each /clock, once a period,
+            # rather than by a timer of its own (one executor wake less per step)
+            self._watchdog_due = 0.0
+            self._clock_jumps = self.get_clock().create_jump_callback(
+                JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
+                post_callback=self._on_clock_advanced)
+        else:
+            self.create_timer(self._period, self._watchdog)
         # wall clock: in lock-step sim time stands still while an attitude is held
         self._wait_timer = self.create_timer(wait, self._on_wait_expired, autostart=False,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -173,6 +183,12 @@ class ControllerNode(Node):
         self.counts['null_demands'] += d.status != ValveDemand.STATUS_OK
         self.counts['saturated'] += any(saturated)
         self._last_status, self._last_reason = d.status, d.reason
+
+    def _on_clock_advanced(self, _jump) -> None:
+        now = self._now()
+        if now is not None and now >= self._watchdog_due - STAMP_TOLERANCE:
+            self._watchdog_due = now + self._period
+            self._watchdog()
 
     def _watchdog(self) -> None:
         now = self._now()
