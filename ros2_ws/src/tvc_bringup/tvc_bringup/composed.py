@@ -6,16 +6,17 @@ node class built with the command-line arguments its process would get, all
 added to one executor: rclpy's C++ ``EventsExecutor`` by default (rclpy
 rebuilds a wait set of every timer, subscription, service and QoS event of every
 node on each turn of its Python executors, which is most of a lock-step step's
-cost), or ``--executor single`` for the standard one.  The nodes still talk over
+cost), or ``--executor single`` for the standard one (default: the one
+``TVC_EXECUTOR`` names, as for the node processes of :mod:`tvc_runtime.runner`).  The nodes still talk over
 DDS topics, so anything outside the process (a recorder, ``ros2 topic echo``, a
 probe) sees the same graph.  What it gives up is per-node isolation: a node
 cannot be killed and restarted alone.
 
 The recorder (``record:=true``) stays a process of its own, as ``ros2 bag
-record`` would (the EventsExecutor does not take the subscriptions it creates as
-topics appear).  The run ends when the lock-step plant reaches its duration
-(exit 0) or on SIGINT/SIGTERM; the recorder is then stopped and its bag
-finalised.
+record`` would, on the standard executor (the EventsExecutor fails taking a raw
+message with its message info, which the recorder stamps its bag with).  The
+run ends when the lock-step plant reaches its duration (exit 0) or on
+SIGINT/SIGTERM; the recorder is then stopped and its bag finalised.
 """
 
 from __future__ import annotations
