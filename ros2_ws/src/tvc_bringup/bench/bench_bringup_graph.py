@@ -11,10 +11,12 @@ processes on shared memory and UDPv4, and within one process), then a lock-step
 run with every node's callbacks timed (:mod:`tvc_runtime.callback_stats`,
 thread CPU time).  A lock-step step's critical path is four hops, plant ->
 estimator -> controller -> planner -> plant (the trajectory publishes each
-setpoint a period ahead, the rig markers are off the loop), and on it the
-callback of each of those nodes that answers its input; the floor is
-``4 x hop p50 + the sum of those callbacks' CPU p50``, and
-``*_lockstep_floor_ratio`` the measured step time over it.
+setpoint a period ahead, the rig markers are off the loop).  As processes, the
+compute on it is the callback of each of those nodes that answers its input
+(``*_lockstep_critical_compute``, the sum of their CPU p50); composed, one
+thread runs every callback of every node, so it is all of them
+(``*_lockstep_all_compute``, CPU per step).  The floor is ``4 x hop p50`` plus
+that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
 ``*_<node>_wakes_per_step`` counts every callback of the node (its /clock
 time source, timers) per step.
 """
@@ -110,21 +112,24 @@ def report(prefix, composed, hop_p50):
     print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
     print(f'{prefix}_lockstep_step_time: {step * 1e3:.3f} ms')
     steps = handler(calls.get('plant', {}), 'valves/command').size
-    if steps:
-        for node in sorted(calls):
-            n = sum(t.size for t in calls[node].values())
-            cpu = sum(t.sum() for t in calls[node].values())
-            print(f'{prefix}_{node}_wakes_per_step: {n / steps:.2f} 1')
-            print(f'{prefix}_{node}_callback_cpu_per_step: {cpu / steps * 1e3:.3f} ms')
     compute = [handler(calls.get(node, {}), topic) for node, topic in CRITICAL_PATH]
-    if all(t.size for t in compute):
-        for (node, _), t in zip(CRITICAL_PATH, compute):
-            print(f'{prefix}_{node}_step_compute_p50: {np.percentile(t, 50) * 1e3:.3f} ms')
-        work = sum(float(np.percentile(t, 50)) for t in compute)
-        floor = len(CRITICAL_PATH) * hop_p50 + work
-        print(f'{prefix}_lockstep_critical_compute: {work * 1e3:.3f} ms')
-        print(f'{prefix}_lockstep_floor: {floor * 1e3:.3f} ms')
-        print(f'{prefix}_lockstep_floor_ratio: {step / floor:.2f} x')
+    if not steps or not all(t.size for t in compute):
+        raise SystemExit(f'{prefix}: no callback stats of the critical path: {sorted(calls)}')
+    total = 0.0
+    for node in sorted(calls):
+        n = sum(t.size for t in calls[node].values())
+        cpu = sum(t.sum() for t in calls[node].values()) / steps
+        total += cpu
+        print(f'{prefix}_{node}_wakes_per_step: {n / steps:.2f} 1')
+        print(f'{prefix}_{node}_callback_cpu_per_step: {cpu * 1e3:.3f} ms')
+    for (node, _), t in zip(CRITICAL_PATH, compute):
+        print(f'{prefix}_{node}_step_compute_p50: {np.percentile(t, 50) * 1e3:.3f} ms')
+    critical = sum(float(np.percentile(t, 50)) for t in compute)
+    print(f'{prefix}_lockstep_critical_compute: {critical * 1e3:.3f} ms')
+    print(f'{prefix}_lockstep_all_compute: {total * 1e3:.3f} ms')
+    floor = len(CRITICAL_PATH) * hop_p50 + (total if composed else critical)
+    print(f'{prefix}_lockstep_floor: {floor * 1e3:.3f} ms')
+    print(f'{prefix}_lockstep_floor_ratio: {step / floor:.2f} x')
 
     probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=14.0, sample_after=4.0, composed=composed)
     lat = probe.latencies()
