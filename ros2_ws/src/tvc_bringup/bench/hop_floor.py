@@ -32,6 +32,7 @@ from tvc_runtime.runner import make_executor
 
 ROUND_TRIPS = 2000
 WARM_UP = 100
+LOST = 2.0        # s without the pong: the round trip is left out (a loaded machine's stall, not a hop)
 
 
 def echo() -> None:
@@ -63,8 +64,9 @@ def between_processes(domain: int, transports: str | None) -> np.ndarray:
     node = Node('hop_probe', context=ctx)
     ex = make_executor(context=ctx)
     ex.add_node(node)
-    got = []
-    node.create_subscription(Imu, 'pong', lambda m: got.append(time.perf_counter()), 10)
+    got = {}          # ping number -> pong arrival, s
+    node.create_subscription(Imu, 'pong', lambda m: got.setdefault(m.header.stamp.nanosec, time.perf_counter()),
+                             10)
     pub = node.create_publisher(Imu, 'ping', 10)
     try:
         deadline = time.monotonic() + 30.0
@@ -74,14 +76,13 @@ def between_processes(domain: int, transports: str | None) -> np.ndarray:
         rtt = []
         msg = Imu()
         for k in range(WARM_UP + ROUND_TRIPS):
-            n = len(got)
             msg.header.stamp.nanosec = k
             sent = time.perf_counter()
             pub.publish(msg)
-            while len(got) == n:
-                ex.spin_once(timeout_sec=1.0)
-            if k >= WARM_UP:
-                rtt.append(got[-1] - sent)
+            while k not in got and time.perf_counter() - sent < LOST:
+                ex.spin_once(timeout_sec=0.1)
+            if k >= WARM_UP and k in got:
+                rtt.append(got[k] - sent)
         return np.asarray(rtt) / 2.0
     finally:
         proc.terminate()
