@@ -18,7 +18,10 @@ thread runs every callback of every node, so it is all of them
 (``*_lockstep_all_compute``, CPU per step).  The floor is ``4 x hop p50`` plus
 that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
 ``*_<node>_wakes_per_step`` counts every callback of the node (its /clock
-time source, timers) per step.
+time source, timers) per step; ``*_executor_cpu_per_step`` is the CPU time of
+the spinning thread outside the callbacks, ``*_middleware_cpu_per_step`` that
+of the process's other (DDS) threads, each per step over the whole run (the
+start handshake's wait and the shutdown included).
 """
 import os
 import sys
@@ -89,10 +92,11 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None):
     return probe, stats
 
 
-def node_calls(stats_dir) -> dict[str, dict[str, np.ndarray]]:
-    """``{node base name: {callback label: CPU s per call}}`` of a run's callback stats."""
-    return {node.rsplit('/', 1)[-1]: {label: np.asarray(t) for label, t in calls.items()}
-            for node, calls in callback_stats.load(stats_dir).items()}
+def node_calls(stats_dir) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, tuple[float, float]]]:
+    """``{node base name: {callback label: CPU s per call}}`` and ``{node: (spinning thread, process) CPU s}``."""
+    stats = {node.rsplit('/', 1)[-1]: s for node, s in callback_stats.load(stats_dir).items()}
+    return ({node: {label: np.asarray(t) for label, t in s['calls'].items()} for node, s in stats.items()},
+            {node: (s['thread_cpu'], s['process_cpu']) for node, s in stats.items()})
 
 
 def handler(calls: dict[str, np.ndarray], topic: str) -> np.ndarray:
@@ -107,7 +111,7 @@ def report(prefix, composed, hop_p50):
     with tempfile.TemporaryDirectory() as stats_dir:
         probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed,
                        stats_dir=stats_dir)
-        calls = node_calls(stats_dir)
+        calls, cpu_totals = node_calls(stats_dir)
     step = probe.step_time()
     print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
     print(f'{prefix}_lockstep_step_time: {step * 1e3:.3f} ms')
@@ -122,6 +126,14 @@ def report(prefix, composed, hop_p50):
         total += cpu
         print(f'{prefix}_{node}_wakes_per_step: {n / steps:.2f} 1')
         print(f'{prefix}_{node}_callback_cpu_per_step: {cpu * 1e3:.3f} ms')
+        if not composed:     # one node a process: what its executor and DDS threads add to the callbacks
+            thread, process = cpu_totals[node]
+            print(f'{prefix}_{node}_executor_cpu_per_step: {(thread / steps - cpu) * 1e3:.3f} ms')
+            print(f'{prefix}_{node}_middleware_cpu_per_step: {(process - thread) / steps * 1e3:.3f} ms')
+    if composed:
+        thread, process = next(iter(cpu_totals.values()))
+        print(f'{prefix}_executor_cpu_per_step: {(thread / steps - total) * 1e3:.3f} ms')
+        print(f'{prefix}_middleware_cpu_per_step: {(process - thread) / steps * 1e3:.3f} ms')
     for (node, _), t in zip(CRITICAL_PATH, compute):
         print(f'{prefix}_{node}_step_compute_p50: {np.percentile(t, 50) * 1e3:.3f} ms')
     critical = sum(float(np.percentile(t, 50)) for t in compute)

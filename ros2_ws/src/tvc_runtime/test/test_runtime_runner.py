@@ -117,8 +117,10 @@ def test_callback_stats_time_every_call_on_either_executor(ros_domain, tmp_path,
                           timeout=60)
     assert proc.returncode == 0 and 'Traceback' not in proc.stderr, proc.stderr
     ticks = int(proc.stdout.split('finished after ')[1].split()[0])
-    calls = callback_stats.load(tmp_path)
-    assert list(calls) == ['/probe']
-    (label, times), = calls['/probe'].items()
+    stats = callback_stats.load(tmp_path)
+    assert list(stats) == ['/probe']
+    (label, times), = stats['/probe']['calls'].items()
     assert label == 'timer 0 0.01 s' and len(times) == ticks >= 20
     assert all(0.0 <= t < 1.0 for t in times)
+    # the spinning thread ran the callbacks; the process holds that thread
+    assert sum(times) <= stats['/probe']['thread_cpu'] <= stats['/probe']['process_cpu']

@@ -7,7 +7,10 @@ Off unless the environment variable :data:`ENV` names a directory: then
 in ``<dir>/<node>-<pid>.json`` when the node ends.  A lock-step step's wakes of a
 node are its calls divided by the steps; its compute is their CPU time.
 Subscriptions created after :func:`instrument` (the recorder's, the live
-server's) are not counted.
+server's) are not counted.  The file also holds the CPU time, from
+:func:`instrument` to :func:`write`, of the thread that spins the node
+(callbacks plus the executor) and of the whole process (DDS threads too), so
+that what the executor and the middleware cost beside the callbacks shows.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ class CallbackStats:
     def __init__(self, node):
         self.node = node.get_fully_qualified_name()
         self.calls: dict[str, list[float]] = {}
+        self._start = (time.thread_time(), time.process_time())   # the thread that will spin the node
         for sub in node.subscriptions:
             sub.callback = self._timed(f'sub {sub.topic_name}', sub.callback)
         for k, timer in enumerate(node.timers):
@@ -46,9 +50,14 @@ class CallbackStats:
         return timed
 
     def write(self, directory: str | os.PathLike) -> Path:
-        """Write ``{"node": ..., "calls": {label: [s, ...]}}``; returns the file."""
+        """Write ``{"node", "calls": {label: [s, ...]}, "thread_cpu", "process_cpu"}`` (s); returns the file.
+
+        Called from the thread that spun the node.
+        """
         path = Path(directory) / f'{self.node.strip("/").replace("/", ".")}-{os.getpid()}.json'
-        path.write_text(json.dumps({'node': self.node, 'calls': self.calls}))
+        path.write_text(json.dumps({'node': self.node, 'calls': self.calls,
+                                    'thread_cpu': time.thread_time() - self._start[0],
+                                    'process_cpu': time.process_time() - self._start[1]}))
         return path
 
 
@@ -63,10 +72,10 @@ def finish(stats: CallbackStats | None) -> None:
         stats.write(os.environ[ENV])
 
 
-def load(directory: str | os.PathLike) -> dict[str, dict[str, list[float]]]:
-    """Every node's calls written to ``directory``: ``{node: {label: [s, ...]}}``."""
-    out: dict[str, dict[str, list[float]]] = {}
+def load(directory: str | os.PathLike) -> dict[str, dict]:
+    """Every node's file in ``directory``: ``{node: {"calls": {label: [s, ...]}, "thread_cpu", "process_cpu"}}``."""
+    out: dict[str, dict] = {}
     for path in sorted(Path(directory).glob('*.json')):
         data = json.loads(path.read_text())
-        out.setdefault(data['node'], {}).update(data['calls'])
+        out[data.pop('node')] = data
     return out
