@@ -18,8 +18,9 @@ shutdown path:
   on stderr naming the executable, as a command-line error does.
 * The executor is rclpy's C++ ``EventsExecutor`` (:data:`DEFAULT_EXECUTOR`):
   the standard ``SingleThreadedExecutor`` rebuilds, in Python, a wait set of every
-  timer, subscription, service and QoS event of the node on each wake (about 2 ms of
-  CPU per lock-step step per node, more than the node's own compute).  The
+  timer, subscription, service and QoS event of the node on each wake: 0.6-0.9 ms of
+  CPU a lock-step step per node outside its callbacks, against 0.2-0.3 ms here
+  (``*_executor_cpu_per_step`` of the graph bench), about as much as the callbacks.  The
   ``executor`` argument of :func:`run` picks another one for a node that needs it,
   and the environment variable :data:`EXECUTOR_ENV` overrides the default of the
   others (``single`` to measure against the standard executor).  The loop is
