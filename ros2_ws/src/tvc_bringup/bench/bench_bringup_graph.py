@@ -1,30 +1,61 @@
-"""Whole-graph figures: lock-step real-time factor, real-time latency and jitter, CPU and memory per node.
+"""Whole-graph figures against their floor: lock-step step time, wakes and compute per node, real-time latency.
 
 Runs the simulation graph (homokinetic, load 1, circle, P controller,
 complementary filter) as separate processes, as `tvc_bringup graph` does, and
-composed in one process (`tvc_bringup composed`, rclpy's EventsExecutor),
-observed by an in-process LatencyProbe on a private DDS domain.
+composed in one process (`tvc_bringup composed`), observed by an in-process
+LatencyProbe on a private DDS domain.  The executor is the nodes' own
+(:mod:`tvc_runtime.runner`; ``TVC_EXECUTOR=single`` measures the standard one).
+
+The floor, in the same run: first the hop (:mod:`hop_floor`: between
+processes on shared memory and UDPv4, and within one process), then a lock-step
+run with every node's callbacks timed (:mod:`tvc_runtime.callback_stats`,
+thread CPU time).  A lock-step step's critical path is four hops, plant ->
+estimator -> controller -> planner -> plant (the trajectory publishes each
+setpoint a period ahead, the rig markers are off the loop).  As processes, the
+compute on it is the callback of each of those nodes that answers its input
+(``*_lockstep_critical_compute``, the sum of their CPU p50); composed, one
+thread runs every callback of every node, so it is all of them
+(``*_lockstep_all_compute``, CPU per step).  The floor is ``4 x hop p50`` plus
+that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
+``*_<node>_wakes_per_step`` counts every callback of the node (its /clock
+time source, timers) per step; ``*_executor_cpu_per_step`` is the CPU time of
+the spinning thread outside the callbacks, ``*_middleware_cpu_per_step`` that
+of the process's other (DDS) threads, each per step over the whole run (the
+start handshake's wait and the shutdown included).
 """
 import os
+import sys
+import tempfile
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
 from tvc_bringup import process_stats
 from tvc_bringup.ament import share_directory
-from tvc_bringup.graph import NodeSpec, simulation_graph
+from tvc_bringup.graph import SOURCE_INPUT, NodeSpec, simulation_graph
 from tvc_bringup.latency_probe_node import LatencyProbe
 from tvc_bringup.launcher import Graph, parse_launch_arguments
+from tvc_runtime import callback_stats
+from tvc_runtime.runner import make_executor
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import hop_floor  # noqa: E402
 
 DOMAIN = 77
+HOP_DOMAIN = 74                 # and the two after it
+# the node of each hop of a lock-step step and the input its answering callback takes
+CRITICAL_PATH = (('plant', 'valves/command'), ('estimator', SOURCE_INPUT['estimator']),
+                 ('controller', 'attitude'), ('planner', 'valves/demand'))
 
 
-def run(args, wall_limit, sample_after=None, composed=False):
+def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None):
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    if stats_dir is not None:
+        env[callback_stats.ENV] = str(stats_dir)
     opts = parse_launch_arguments(args)
     specs = ([NodeSpec('tvc_bringup', 'composed', 'composed', arguments=list(args), required=True)] if composed
              else simulation_graph(opts, share_directory))
@@ -32,7 +63,7 @@ def run(args, wall_limit, sample_after=None, composed=False):
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     probe = LatencyProbe(namespace=opts.namespace, context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
+    ex = make_executor(context=ctx)
     ex.add_node(probe)
     stop = threading.Event()
     spinner = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
@@ -61,12 +92,56 @@ def run(args, wall_limit, sample_after=None, composed=False):
     return probe, stats
 
 
-def report(prefix, composed):
-    # the RTF is taken between the first and the last /clock the probe sees: a run of a few wall
-    # seconds, so that the probe's discovery of the plant is a small part of it
+def node_calls(stats_dir) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, tuple[float, float]]]:
+    """``{node base name: {callback label: CPU s per call}}`` and ``{node: (spinning thread, process) CPU s}``."""
+    stats = {node.rsplit('/', 1)[-1]: s for node, s in callback_stats.load(stats_dir).items()}
+    return ({node: {label: np.asarray(t) for label, t in s['calls'].items()} for node, s in stats.items()},
+            {node: (s['thread_cpu'], s['process_cpu']) for node, s in stats.items()})
+
+
+def handler(calls: dict[str, np.ndarray], topic: str) -> np.ndarray:
+    """The CPU times of the subscription callback on ``topic`` (empty if the node has none)."""
+    found = [t for label, t in calls.items() if label.startswith('sub ') and label.endswith('/' + topic)]
+    return found[0] if found else np.empty(0)
+
+
+def report(prefix, composed, hop_p50):
+    # a run of a few wall seconds, so that the probe's discovery of the plant is a small part of it
     duration = 30.0 if composed else 10.0
-    probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed)
+    with tempfile.TemporaryDirectory() as stats_dir:
+        probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed,
+                       stats_dir=stats_dir)
+        calls, cpu_totals = node_calls(stats_dir)
+    step = probe.step_time()
     print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
+    print(f'{prefix}_lockstep_step_time: {step * 1e3:.3f} ms')
+    steps = handler(calls.get('plant', {}), 'valves/command').size
+    compute = [handler(calls.get(node, {}), topic) for node, topic in CRITICAL_PATH]
+    if not steps or not all(t.size for t in compute):
+        raise SystemExit(f'{prefix}: no callback stats of the critical path: {sorted(calls)}')
+    total = 0.0
+    for node in sorted(calls):
+        n = sum(t.size for t in calls[node].values())
+        cpu = sum(t.sum() for t in calls[node].values()) / steps
+        total += cpu
+        print(f'{prefix}_{node}_wakes_per_step: {n / steps:.2f} 1')
+        print(f'{prefix}_{node}_callback_cpu_per_step: {cpu * 1e3:.3f} ms')
+        if not composed:     # one node a process: what its executor and DDS threads add to the callbacks
+            thread, process = cpu_totals[node]
+            print(f'{prefix}_{node}_executor_cpu_per_step: {(thread / steps - cpu) * 1e3:.3f} ms')
+            print(f'{prefix}_{node}_middleware_cpu_per_step: {(process - thread) / steps * 1e3:.3f} ms')
+    if composed:
+        thread, process = next(iter(cpu_totals.values()))
+        print(f'{prefix}_executor_cpu_per_step: {(thread / steps - total) * 1e3:.3f} ms')
+        print(f'{prefix}_middleware_cpu_per_step: {(process - thread) / steps * 1e3:.3f} ms')
+    for (node, _), t in zip(CRITICAL_PATH, compute):
+        print(f'{prefix}_{node}_step_compute_p50: {np.percentile(t, 50) * 1e3:.3f} ms')
+    critical = sum(float(np.percentile(t, 50)) for t in compute)
+    print(f'{prefix}_lockstep_critical_compute: {critical * 1e3:.3f} ms')
+    print(f'{prefix}_lockstep_all_compute: {total * 1e3:.3f} ms')
+    floor = len(CRITICAL_PATH) * hop_p50 + (total if composed else critical)
+    print(f'{prefix}_lockstep_floor: {floor * 1e3:.3f} ms')
+    print(f'{prefix}_lockstep_floor_ratio: {step / floor:.2f} x')
 
     probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=14.0, sample_after=4.0, composed=composed)
     lat = probe.latencies()
@@ -83,8 +158,9 @@ def report(prefix, composed):
 
 
 def main():
-    report('graph', composed=False)
-    report('graph_composed', composed=True)
+    hop = hop_floor.report(HOP_DOMAIN)
+    report('graph', composed=False, hop_p50=hop['rclpy_hop'])
+    report('graph_composed', composed=True, hop_p50=hop['rclpy_hop_inprocess'])
 
 
 if __name__ == '__main__':
