@@ -28,7 +28,7 @@ from tvc_runtime.stamps import header_seconds
 
 from .encoder_attitude import EncoderAttitude
 from .estimator_params import ENCODERS_SPEC
-from .messages import attitude_message, degraded_attitude_message
+from .messages import EstimateMessages, degraded_attitude_message
 
 
 class EncoderNode(Node):
@@ -40,6 +40,7 @@ class EncoderNode(Node):
                                                  # `tvc_estimation complementary`)
         self.fixed_frame = p['fixed_frame']
         self.core = EncoderAttitude()
+        self._messages = EstimateMessages(self.fixed_frame, Attitude.SOURCE_ENCODERS)
         self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, 'gimbal/joint_states', self._on_joints,
@@ -67,8 +68,7 @@ class EncoderNode(Node):
                                    f'order {c.out_of_order}, duplicate {c.duplicate} so far)',
                                    throttle_duration_sec=5.0)
             return
-        self.attitude_pub.publish(attitude_message(est, msg.header.stamp, self.fixed_frame,
-                                                   Attitude.SOURCE_ENCODERS))
+        self.attitude_pub.publish(self._messages.attitude(est, msg.header.stamp))
 
     def _publish_diagnostics(self) -> None:
         c = self.core.counters

@@ -28,6 +28,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import statistics
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -243,8 +244,12 @@ class AttitudeEstimator:
 
     @property
     def period(self) -> float | None:
-        """Nominal sample period: median of the recent steps, s (None before two samples)."""
-        return float(np.median(self._periods)) if self._periods else None
+        """Nominal sample period: median of the recent steps, s (None before two samples).
+
+        ``statistics.median``: the middle step, or the mean of the two middle ones, as
+        ``numpy.median`` gives it, without its array overhead on every sample.
+        """
+        return float(statistics.median(self._periods)) if self._periods else None
 
     def update(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> Estimate | None:
         """Process one sample; None when it is rejected (non-finite, out of order, duplicate).
@@ -255,17 +260,17 @@ class AttitudeEstimator:
         ----------
         stamp : float
             Sample time, s.
-        gyro : ndarray, shape (3,)
+        gyro : sequence of float, shape (3,)
             Raw angular rate in S, rad/s.
-        accel : ndarray, shape (3,)
+        accel : sequence of float, shape (3,)
             Raw specific force in S, m/s^2.
         """
-        gyro = np.asarray(gyro, dtype=float)
-        accel = np.asarray(accel, dtype=float)
-        if not (math.isfinite(stamp) and np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))):
+        g = tuple(map(float, gyro))       # three floats: checked and compared without arrays
+        a = tuple(map(float, accel))
+        if not (math.isfinite(stamp) and all(map(math.isfinite, g)) and all(map(math.isfinite, a))):
             self.counters.non_finite += 1
             return None
-        key = (stamp, tuple(gyro), tuple(accel))
+        key = (stamp, g, a)
         previous = self._answers.repeat(key)
         if previous is not None:
             self.counters.repeated += 1
@@ -279,13 +284,15 @@ class AttitudeEstimator:
         dt = None if self._last_stamp is None else stamp - self._last_stamp
         self._last_stamp = stamp
         self.counters.accepted += 1
-        return self._answers.keep(key, self._process(stamp, dt, gyro, accel))
+        return self._answers.keep(key, self._process(stamp, dt, g, a))
 
-    def _process(self, stamp: float, dt: float | None, gyro: np.ndarray, accel: np.ndarray) -> Estimate:
-        """Steps 2 to 5 of the module docstring for one accepted sample."""
+    def _process(self, stamp: float, dt: float | None, g: tuple, a: tuple) -> Estimate:
+        """Steps 2 to 5 of the module docstring for one accepted sample (``g``, ``a``: three floats each)."""
         status = 0
 
-        saturated = bool(np.any(np.abs(accel) >= self.accel_limit))
+        limit = self.accel_limit
+        saturated = abs(a[0]) >= limit or abs(a[1]) >= limit or abs(a[2]) >= limit
+        gyro, accel = np.array(g), np.array(a)
         if saturated:
             self.counters.accel_saturated += 1
             status |= Attitude.STATUS_ACCEL_SATURATED

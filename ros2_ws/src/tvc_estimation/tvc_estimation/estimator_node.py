@@ -25,7 +25,7 @@ from tvc_runtime.stamps import header_seconds
 
 from .estimator import TUNABLE, AttitudeEstimator
 from .estimator_params import ESTIMATOR_SPEC, estimator_config
-from .messages import attitude_message, imu_message
+from .messages import EstimateMessages
 
 
 class EstimatorNode(Node):
@@ -40,6 +40,7 @@ class EstimatorNode(Node):
         self.source = (Attitude.SOURCE_COMPLEMENTARY if config.filter == 'complementary'
                        else Attitude.SOURCE_ESTIMATOR)
         self.imu_topic = f'imu/{config.imu}/data_raw'
+        self._messages = EstimateMessages(self.fixed_frame, self.source)
         self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
         self.imu_pub = self.create_publisher(Imu, 'imu/data', qos_profile_sensor_data)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -61,10 +62,8 @@ class EstimatorNode(Node):
         return None
 
     def _on_imu(self, msg: Imu) -> None:
-        gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
-        accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y,
-                          msg.linear_acceleration.z])
-        est = self.estimator.update(header_seconds(msg.header), gyro, accel)
+        w, a = msg.angular_velocity, msg.linear_acceleration
+        est = self.estimator.update(header_seconds(msg.header), (w.x, w.y, w.z), (a.x, a.y, a.z))
         if est is None:
             c = self.estimator.counters
             self.get_logger().warn(
@@ -72,9 +71,8 @@ class EstimatorNode(Node):
                 f'duplicate {c.duplicate} so far)', throttle_duration_sec=5.0)
             return
         self._log_calibration()
-        attitude = attitude_message(est, msg.header.stamp, self.fixed_frame, self.source)
-        self.attitude_pub.publish(attitude)
-        self.imu_pub.publish(imu_message(est, msg, attitude.orientation))
+        self.attitude_pub.publish(self._messages.attitude(est, msg.header.stamp))
+        self.imu_pub.publish(self._messages.imu(est, msg))
 
     def _log_calibration(self) -> None:
         e = self.estimator

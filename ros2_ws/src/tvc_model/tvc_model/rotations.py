@@ -115,14 +115,37 @@ def rotation_vector_from_theta_phi(theta: float, phi: float) -> np.ndarray:
 
 
 def quaternion_from_matrix(r: np.ndarray) -> np.ndarray:
-    """Unit quaternion (x, y, z, w) of ``F_T_S``, w >= 0 (ROS order).
+    """Unit quaternion (x, y, z, w) of ``F_T_S``, w >= 0 (ROS order), as an array (:func:`quaternion_xyzw`)."""
+    return np.array(quaternion_xyzw(r))
+
+
+def quaternion_xyzw(r: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of the rotation matrix ``r``, w >= 0, as four floats.
 
     ``r`` must be a rotation matrix (every caller builds one from joint angles
     or projects onto SO(3) with :func:`orthonormalize`): it is not
-    re-orthogonalised (scipy's ``assume_valid``, 4x faster).
+    re-orthogonalised.  Shepperd's method, as scipy's
+    ``Rotation.from_matrix(r, assume_valid=True)`` computes it (the largest of
+    the diagonal and the trace picks the component computed first, then the
+    normalisation), operation for operation in float arithmetic, so the result
+    is scipy's to the bit, without its per-call array overhead.
     """
-    q = Rotation.from_matrix(r, assume_valid=True).as_quat()
-    return -q if q[3] < 0 else q
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = r.tolist() if isinstance(r, np.ndarray) else r
+    trace = m00 + m11 + m22
+    decision = (m00, m11, m22, trace)
+    choice = decision.index(max(decision))        # the first of equal largest, as argmax
+    if choice == 0:
+        q = (1.0 - trace + 2.0 * m00, m10 + m01, m20 + m02, m21 - m12)
+    elif choice == 1:
+        q = (m01 + m10, 1.0 - trace + 2.0 * m11, m21 + m12, m02 - m20)
+    elif choice == 2:
+        q = (m02 + m20, m12 + m21, 1.0 - trace + 2.0 * m22, m10 - m01)
+    else:
+        q = (m21 - m12, m02 - m20, m10 - m01, 1.0 + trace)
+    x, y, z, w = q
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return (-x, -y, -z, -w) if w < 0.0 else (x, y, z, w)
 
 
 def matrix_from_quaternion(q: np.ndarray) -> np.ndarray:
@@ -134,8 +157,15 @@ def orthonormalize(m: np.ndarray) -> np.ndarray:
     """Nearest rotation matrix (polar decomposition through the SVD).
 
     A weighted sum of rotations (eq. 5.10) is not a rotation; this projects it
-    back onto SO(3) in the Frobenius norm.
+    back onto SO(3) in the Frobenius norm: ``U diag(1, 1, d) V^T`` with
+    ``d = sign(det(U V^T))``.  For ``d = 1`` (the usual case) that is ``U V^T``
+    itself (multiplying by the identity is exact), so the sign is read from
+    the 3x3 determinant of ``U V^T`` in float arithmetic and the diagonal is
+    only applied when it is not the identity.
     """
     u, _, vt = np.linalg.svd(m)
-    d = np.sign(np.linalg.det(u @ vt))
-    return u @ np.diag([1.0, 1.0, d]) @ vt
+    r = u @ vt
+    (a, b, c), (d, e, f), (g, h, i) = r.tolist()
+    if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0:
+        return r
+    return u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(r))]) @ vt
