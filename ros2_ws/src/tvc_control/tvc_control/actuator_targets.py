@@ -10,7 +10,7 @@ model-based feedforward.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -19,9 +19,13 @@ from tvc_model.kinematics import PlatformKinematics
 _RATE_STEP = 1.0e-6   # s, central-difference step of q(theta(t), phi(t)) along the setpoint's rates
 
 
-@dataclass(frozen=True)
 class DesiredState:
     """What the setpoint asks of the actuators (the controllers' ``context``).
+
+    Built with every value given, or from a setpoint (:meth:`of_setpoint`,
+    what :meth:`ActuatorTargets.desired` does), where the rates are computed
+    when first asked for: the P and PI laws use the lengths only, and every
+    setpoint gets a DesiredState.
 
     Attributes
     ----------
@@ -31,10 +35,31 @@ class DesiredState:
         Actuator lengths ``l_d`` (m) and ``l_d_dot = J_l(q) q_dot`` (m/s).
     """
 
-    q: np.ndarray
-    q_rate: np.ndarray
-    lengths: np.ndarray
-    length_rates: np.ndarray
+    def __init__(self, q: np.ndarray, q_rate: np.ndarray, lengths: np.ndarray, length_rates: np.ndarray):
+        self.q, self.q_rate, self.lengths, self.length_rates = q, q_rate, lengths, length_rates
+
+    @classmethod
+    def of_setpoint(cls, kinematics: PlatformKinematics, theta: float, phi: float, theta_rate: float,
+                    phi_rate: float) -> DesiredState:
+        """The state of the setpoint (theta, phi) (rad) moving at (theta_rate, phi_rate) (rad/s)."""
+        d = cls.__new__(cls)
+        d._kinematics, d._setpoint = kinematics, (theta, phi, theta_rate, phi_rate)
+        d.q = kinematics.joint.from_theta_phi(theta, phi)
+        d.lengths = kinematics.lengths(d.q)
+        return d
+
+    @cached_property
+    def q_rate(self) -> np.ndarray:
+        """``q_dot``: the central difference of ``q(theta + h theta_dot, phi + h phi_dot)``, exact to O(h^2)."""
+        theta, phi, theta_rate, phi_rate = self._setpoint
+        joint, h = self._kinematics.joint, _RATE_STEP
+        return (joint.from_theta_phi(theta + h * theta_rate, phi + h * phi_rate)
+                - joint.from_theta_phi(theta - h * theta_rate, phi - h * phi_rate)) / (2.0 * h)
+
+    @cached_property
+    def length_rates(self) -> np.ndarray:
+        """``l_d_dot = J_l(q) q_dot`` (eq. 3.15-3.17), m/s."""
+        return self._kinematics.actuators(self.q).jacobian @ self.q_rate
 
 
 class ActuatorTargets:
@@ -56,12 +81,7 @@ class ActuatorTargets:
         ``q_dot`` is the central difference of ``q(theta + h theta_dot, phi + h phi_dot)``
         (the joint's own ``from_theta_phi``), exact to O(h^2).
         """
-        q = self.joint.from_theta_phi(theta, phi)
-        h = _RATE_STEP
-        q_rate = (self.joint.from_theta_phi(theta + h * theta_rate, phi + h * phi_rate)
-                  - self.joint.from_theta_phi(theta - h * theta_rate, phi - h * phi_rate)) / (2.0 * h)
-        act = self.kinematics.actuators(q)
-        return DesiredState(q, q_rate, act.length, act.jacobian @ q_rate)
+        return DesiredState.of_setpoint(self.kinematics, theta, phi, theta_rate, phi_rate)
 
     def measured_q(self, theta: float, phi: float, alpha: float, beta: float) -> np.ndarray:
         """Joint coordinates of a measured attitude (``tvc_interfaces/Attitude``).

@@ -75,6 +75,8 @@ class ControllerNode(Node):
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
 
         self._pub = self.create_publisher(ValveDemand, 'valves/demand', 10)
+        self._demand = ValveDemand()     # refilled for every demand (publish serialises it)
+        self._rad_per_unit = self._platform.valve.rad_per_output_unit
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
         self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
@@ -157,15 +159,15 @@ class ControllerNode(Node):
         if d.status != ValveDemand.STATUS_OK:
             self.get_logger().warning(f'null demand: {d.reason}', throttle_duration_sec=1.0)
         limit = self._gate.controller.output_limit
-        msg = ValveDemand()
+        output, desired, actual = d.output.tolist(), d.desired.tolist(), d.actual.tolist()
+        msg = self._demand
         msg.header.stamp = stamp
-        msg.header.frame_id = ''
-        msg.output = [float(u) for u in d.output]
-        msg.spool_angle = [float(u) * self._platform.valve.rad_per_output_unit for u in d.output]
-        msg.length_desired = [float(v) for v in d.desired]
-        msg.length_actual = [float(v) for v in d.actual]
-        msg.length_error = [float(a - b) for a, b in zip(d.desired, d.actual)]
-        saturated = [bool(abs(u) >= limit) for u in d.output]
+        msg.output = output
+        msg.spool_angle = [u * self._rad_per_unit for u in output]
+        msg.length_desired = desired
+        msg.length_actual = actual
+        msg.length_error = [a - b for a, b in zip(desired, actual)]
+        saturated = [abs(u) >= limit for u in output]
         msg.saturated = saturated
         msg.status, msg.reason = d.status, d.reason
         self._pub.publish(msg)

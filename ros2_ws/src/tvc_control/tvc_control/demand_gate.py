@@ -112,7 +112,9 @@ class DemandGate:
         self.stale_periods, self.setpoint_stale_periods = stale_periods, setpoint_stale_periods
         self.await_setpoint = await_setpoint
         self.reach = Reachability(targets.kinematics, 'reject')
-        self.setpoints: deque = deque(maxlen=SETPOINT_BUFFER)
+        # (stamp s, message, DesiredState) of the setpoints kept: the stamp and the inverse
+        # kinematics once per setpoint, not once per attitude that searches or uses them
+        self._setpoints: deque = deque(maxlen=SETPOINT_BUFFER)
         self.setpoint_invalid = ''
         self.held = None                  # the attitude awaiting its setpoint
         self.repeats = 0                  # repeated attitudes answered with the last demand
@@ -132,15 +134,38 @@ class DemandGate:
         """Setpoint staleness limit, s."""
         return self.setpoint_stale_periods * self.period
 
+    @property
+    def setpoints(self) -> tuple:
+        """The setpoint messages kept, oldest first."""
+        return tuple(msg for _, msg, _ in self._setpoints)
+
+    def keep_setpoint(self, msg) -> None:
+        """Keep a valid setpoint message (finite, within reach) for the attitudes to come."""
+        self._setpoints.append(self._stamped(msg))
+
+    def clear_setpoints(self) -> None:
+        """Forget every setpoint kept."""
+        self._setpoints.clear()
+
+    def _stamped(self, msg) -> tuple:
+        return (header_seconds(msg.header), msg,
+                self.targets.desired(msg.theta, msg.phi, msg.theta_rate, msg.phi_rate))
+
     def on_setpoint(self, msg) -> str:
         """Keep a setpoint; returns '' or why it was rejected (non-finite, out of reach)."""
         values = (msg.theta, msg.phi, msg.theta_rate, msg.phi_rate)
-        reached, why = (self.reach.apply(Setpoint(msg.theta, msg.phi)) if all(map(math.isfinite, values))
-                        else (None, f'setpoint rejected: non-finite (theta, phi, rates) = {values}'))
-        if reached is None:
+        if not all(map(math.isfinite, values)):
+            entry, why = None, f'setpoint rejected: non-finite (theta, phi, rates) = {values}'
+        else:
+            entry, why = self._stamped(msg), ''
+            # the reach test of Reachability.apply on the lengths just computed; apply() says why
+            if not self.reach.kinematics.within_stroke(entry[2].lengths, self.reach.margin):
+                _, why = self.reach.apply(Setpoint(msg.theta, msg.phi))
+                entry = None
+        if entry is None:
             self.setpoint_invalid = why
         else:
-            self.setpoints.append(msg)
+            self._setpoints.append(entry)
             self.setpoint_invalid = ''
         self.wait_expired = False
         return self.setpoint_invalid
@@ -172,7 +197,7 @@ class DemandGate:
 
     def _newest_setpoint(self) -> float:
         """Stamp of the newest setpoint kept, s (-inf before any)."""
-        return max((header_seconds(sp.header) for sp in self.setpoints), default=-math.inf)
+        return max((t for t, _, _ in self._setpoints), default=-math.inf)
 
     def release(self, now: float | None, timed_out: bool = False):
         """The held attitude and its demand (:meth:`on_attitude`); ``timed_out``: the wait expired."""
@@ -182,11 +207,16 @@ class DemandGate:
 
     def setpoint_for(self, stamp: float):
         """The latest setpoint stamped at or before ``stamp`` (s), or None."""
+        entry = self._entry_for(stamp)
+        return None if entry is None else entry[1]
+
+    def _entry_for(self, stamp: float) -> tuple | None:
+        """(stamp, message, DesiredState) of :meth:`setpoint_for`, or None."""
         best, best_t = None, -math.inf
-        for sp in self.setpoints:
-            t = header_seconds(sp.header)
+        for entry in self._setpoints:
+            t = entry[0]
             if best_t <= t <= stamp + STAMP_TOLERANCE:
-                best, best_t = sp, t
+                best, best_t = entry, t
         return best
 
     def on_attitude(self, msg, now: float | None) -> Demand:
@@ -205,9 +235,10 @@ class DemandGate:
                               f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}')
         q = self.targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)
         actual = self.last_actual = self.targets.actual_lengths(q)
-        sp = self.setpoint_for(stamp)
-        desired = (self.targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
-                   if sp is not None and not self.setpoint_invalid else None)
+        entry = self._entry_for(stamp)
+        sp_stamp, sp, desired = entry if entry is not None else (None, None, None)
+        if self.setpoint_invalid:
+            desired = None
         dt = stamp - self.last_attitude if self.last_attitude is not None else self.period
         self.last_attitude = stamp
         status, why = ValveDemand.STATUS_OK, ''
@@ -218,8 +249,8 @@ class DemandGate:
         elif now is not None and now - stamp > self.limit + STAMP_TOLERANCE:
             status, why = ValveDemand.STATUS_STALE_FEEDBACK, \
                 f'attitude is {now - stamp:.3f} s old (limit {self.limit:.3f} s)'
-        elif stamp - header_seconds(sp.header) > self.setpoint_limit + STAMP_TOLERANCE:
-            lag = stamp - header_seconds(sp.header)
+        elif stamp - sp_stamp > self.setpoint_limit + STAMP_TOLERANCE:
+            lag = stamp - sp_stamp
             status, why = ValveDemand.STATUS_STALE_SETPOINT, \
                 f'setpoint is {lag:.3f} s older than the attitude (limit {self.setpoint_limit:.3f} s)'
         elif msg.status & NOT_USABLE:
@@ -247,11 +278,11 @@ class DemandGate:
     def snapshot(self) -> tuple:
         """State to :meth:`restore` (the replay tries alternatives)."""
         integral = getattr(self.controller, 'integral', None)
-        return (tuple(self.setpoints), self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
+        return (tuple(self._setpoints), self.setpoint_invalid, self.last_attitude, self.last_actual.copy(),
                 self.reset_pending, None if integral is None else integral.copy(), copy.copy(self._answers))
 
     def restore(self, s: tuple) -> None:
-        self.setpoints = deque(s[0], maxlen=SETPOINT_BUFFER)
+        self._setpoints = deque(s[0], maxlen=SETPOINT_BUFFER)
         self.setpoint_invalid, self.last_attitude, self.last_actual, self.reset_pending = s[1:5]
         if s[5] is not None:
             self.controller.integral = s[5].copy()

@@ -214,9 +214,9 @@ def _resolve(replica: DemandGate, msg, now, rec, setpoints: list) -> tuple[Deman
     same_lengths = None         # (setpoint, output difference) of a candidate giving the recorded l_d
     for sp in sorted(window, key=stamp_seconds_key, reverse=True) + [None]:
         replica.restore(state)
-        replica.setpoints.clear()
+        replica.clear_setpoints()
         if sp is not None:
-            replica.setpoints.append(sp)
+            replica.keep_setpoint(sp)
         replica.setpoint_invalid = ''
         trial = replica.on_attitude(msg, now)
         if _matches(trial, rec):
