@@ -34,6 +34,7 @@ the time the spool came to rest across plans, so the dwell holds across them.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Iterator, Sequence
@@ -87,8 +88,9 @@ def quantize_target(valve: Valve, angle: float) -> float:
     if not math.isfinite(angle):
         raise ValueError(f'spool target must be finite, got {angle!r}')
     n = max_steps(valve)
-    k = min(max(float(np.rint(angle / valve.step_angle)), -n), n)
-    return k * valve.step_angle
+    x = angle / valve.step_angle
+    k = math.copysign(float(round(x)), x)      # numpy.rint: half to even, the sign of x kept (-0.0)
+    return min(max(k, -n), n) * valve.step_angle
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,6 +120,9 @@ class SpoolMotion:
     _times: np.ndarray = field(init=False, repr=False)
     _angles: np.ndarray = field(init=False, repr=False)
     _velocities: np.ndarray = field(init=False, repr=False)
+    # The same knots and the accelerations as lists of float, for the scalar paths (state at
+    # one time, moving_intervals: a planner calls them on every command).
+    _knots: tuple = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         d = np.array(self.durations, dtype=float).reshape(-1)
@@ -126,15 +131,17 @@ class SpoolMotion:
             raise ValueError(f'durations {d.shape} and accelerations {a.shape} differ in length')
         d.setflags(write=False)
         a.setflags(write=False)
-        times = np.concatenate([[0.0], np.cumsum(d)])
-        vel = np.empty(d.size + 1)
-        ang = np.empty(d.size + 1)
-        vel[0], ang[0] = self.start_velocity, self.start_angle
-        for k in range(d.size):
-            vel[k + 1] = vel[k] + a[k] * d[k]
-            ang[k + 1] = ang[k] + vel[k] * d[k] + 0.5 * a[k] * d[k] ** 2
-        for name, value in (('durations', d), ('accelerations', a), ('_times', times),
-                            ('_angles', ang), ('_velocities', vel)):
+        # In float arithmetic, term for term as the array forms: times are the running sum of the
+        # durations (numpy.cumsum adds in order), then the exact kinematics of each segment.
+        dl, al = d.tolist(), a.tolist()
+        times, vel, ang = [0.0], [float(self.start_velocity)], [float(self.start_angle)]
+        for k in range(len(dl)):
+            times.append(dl[k] if k == 0 else times[k] + dl[k])
+            vel.append(vel[k] + al[k] * dl[k])
+            ang.append(ang[k] + vel[k] * dl[k] + 0.5 * al[k] * dl[k] ** 2)
+        for name, value in (('durations', d), ('accelerations', a), ('_times', np.array(times)),
+                            ('_angles', np.array(ang)), ('_velocities', np.array(vel)),
+                            ('_knots', (times, ang, vel, al))):
             object.__setattr__(self, name, value)
         for name in ('start_angle', 'start_velocity', 'target_angle'):
             object.__setattr__(self, name, float(getattr(self, name)))
@@ -154,6 +161,8 @@ class SpoolMotion:
         Before the start (t < 0) the start state is returned; after the last
         segment, ``(target_angle, 0)``.  ``t`` may be a scalar or an array.
         """
+        if isinstance(t, (float, int)):
+            return self._state_at(float(t))
         tt = np.asarray(t, dtype=float)
         n = self.durations.size
         if n == 0:
@@ -171,6 +180,17 @@ class SpoolMotion:
         if tt.ndim == 0:
             return float(pos), float(vel)
         return pos, vel
+
+    def _state_at(self, t: float) -> tuple[float, float]:
+        """:meth:`state` at one time, in float arithmetic (the array form, term for term)."""
+        times, angles, velocities, accelerations = self._knots
+        n = len(accelerations)
+        if n == 0 or t >= times[-1]:
+            return self.target_angle, 0.0
+        k = min(max(bisect.bisect_right(times, t) - 1, 0), n - 1)
+        dt = max(t - times[k], 0.0)
+        acc = accelerations[k]
+        return angles[k] + velocities[k] * dt + 0.5 * acc * dt * dt, velocities[k] + acc * dt
 
     def truncated(self, duration: float) -> SpoolMotion:
         """The first ``duration`` s of this motion, as executed before a new plan replaces it.
@@ -196,15 +216,16 @@ class SpoolMotion:
         changing sign inside a segment splits the interval at the zero crossing.
         """
         current: list | None = None
-        for k in range(self.durations.size):
-            t0, t1 = float(self._times[k]), float(self._times[k + 1])
+        times, _, velocities, accelerations = self._knots
+        for k in range(len(accelerations)):
+            t0, t1 = times[k], times[k + 1]
             if t1 <= t0:
                 continue
-            v0, v1 = self._velocities[k], self._velocities[k + 1]
+            v0, v1 = velocities[k], velocities[k + 1]
             s0 = _sign(v0, rest_velocity)
             s1 = _sign(v1, rest_velocity)
             if s0 and s1 and s0 != s1:
-                tc = t0 + abs(v0 / self.accelerations[k])
+                tc = t0 + abs(v0 / accelerations[k])
                 pieces = [(t0, tc, s0), (tc, t1, s1)]
             elif s0 or s1:
                 pieces = [(t0, t1, s0 or s1)]
