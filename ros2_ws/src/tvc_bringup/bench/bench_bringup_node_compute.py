@@ -125,7 +125,7 @@ def measure(nodes: dict, inputs, span_ns: int, repeats: int = REPEATS,
                 per_step = steps[figure]
                 per_step[step] = per_step.get(step, 0) + (t1 - t0)
     if profiler is not None:
-        pstats.Stats(profiler).sort_stats('cumulative').print_stats(40)
+        pstats.Stats(profiler).sort_stats(os.environ.get('BENCH_SORT', 'cumulative')).print_stats(40)
     return {figure: np.fromiter(s.values(), float) / NS_PER_S for figure, s in steps.items()}
 
 

@@ -179,6 +179,7 @@ class PlatformKinematics:
         a = platform.actuator
         self.min_length = self.neutral_length - a.stroke * a.neutral_stroke_fraction
         self.max_length = self.min_length + a.stroke
+        self._stroke_ends = (self.min_length.tolist(), self.max_length.tolist())
 
     def actuators(self, q: np.ndarray) -> ActuatorKinematics:
         """Lengths, axes and length Jacobian at ``q``.
@@ -196,9 +197,14 @@ class PlatformKinematics:
         return ActuatorKinematics(length, u, c3, jac)
 
     def lengths(self, q: np.ndarray) -> np.ndarray:
-        """Actuator lengths ``l_a1, l_a2`` (eq. 3.13-3.14), m."""
+        """Actuator lengths ``l_a1, l_a2`` (eq. 3.13-3.14), m.
+
+        The norms in float arithmetic (``numpy.linalg.norm`` along an axis of three adds the
+        squares in order: the same to the bit, without its overhead on every control step).
+        """
         t = self.joint.rotation(q)
-        return np.linalg.norm(self._r_c3_s @ t.T - self._r_c2_f, axis=1)
+        d = (self._r_c3_s @ t.T - self._r_c2_f).tolist()
+        return np.array([math.sqrt(x * x + y * y + z * z) for x, y, z in d])
 
     def lengths_for(self, theta: float, phi: float) -> np.ndarray:
         """Inverse kinematics: actuator lengths that put the table axis at (theta, phi), m."""
@@ -206,8 +212,8 @@ class PlatformKinematics:
 
     def within_stroke(self, lengths: np.ndarray, margin: float = 0.0) -> bool:
         """Whether both lengths are inside the stroke shrunk by ``margin`` (m) at each end."""
-        return bool(np.all(lengths >= self.min_length + margin)
-                    and np.all(lengths <= self.max_length - margin))
+        lo, hi = self._stroke_ends
+        return all(lo_i + margin <= x <= hi_i - margin for x, lo_i, hi_i in zip(lengths, lo, hi))
 
     def clip_to_stroke(self, theta: float, phi: float, margin: float = 0.0) -> float:
         """Largest tilt <= ``theta`` along azimuth ``phi`` inside the stroke (bisection), rad."""

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 
 def skew(v: np.ndarray) -> np.ndarray:
     """Tilde (cross-product) matrix of a 3-vector (eq. 3.12)."""
-    x, y, z = v
+    x, y, z = v.tolist() if isinstance(v, np.ndarray) else v     # floats: numpy builds from them fastest
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
