@@ -173,8 +173,8 @@ def gain_errors(kind: str, gains: dict[str, float]) -> list[str]:
 
 
 def saturate(u: np.ndarray, limit: float) -> np.ndarray:
-    """Clip the output to ``+-limit`` units."""
-    return np.clip(u, -limit, limit)
+    """Clip the output to ``+-limit`` units (``numpy.clip``'s result, NaN kept, without its overhead)."""
+    return np.minimum(np.maximum(u, -limit), limit)
 
 
 class PController:

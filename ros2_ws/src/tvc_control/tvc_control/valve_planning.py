@@ -99,15 +99,17 @@ class ValvePlanning:
         cmd.header.stamp = msg.header.stamp
         cmd.header.frame_id = msg.header.frame_id
         cmd.step = int(round(stamp_ns * 1e-9 / self.period))
-        cmd.valves = [profile(planner.plan(t, x)) for planner, x in zip(self._planners, targets)]
+        for valve, planner, x in zip(cmd.valves, self._planners, targets):   # the message's own two
+            fill_profile(valve, planner.plan(t, x))
         cmd.null = null
         self.counts['commands'] += 1
         self.counts['null_commands'] += null
         return self._answers.keep(msg, cmd)
 
 
-def profile(motion: SpoolMotion) -> SpoolProfile:
-    """The SpoolProfile message of a planned motion."""
-    return SpoolProfile(start_angle=motion.start_angle, start_velocity=motion.start_velocity,
-                        target_angle=motion.target_angle, durations=motion.durations.tolist(),
-                        accelerations=motion.accelerations.tolist())
+def fill_profile(msg: SpoolProfile, motion: SpoolMotion) -> None:
+    """Write a planned motion into a SpoolProfile message."""
+    msg.start_angle, msg.start_velocity, msg.target_angle = \
+        motion.start_angle, motion.start_velocity, motion.target_angle
+    msg.durations = motion.durations.tolist()
+    msg.accelerations = motion.accelerations.tolist()
