@@ -30,6 +30,7 @@ import dataclasses
 import math
 import statistics
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 from tvc_interfaces.msg import Attitude
@@ -251,7 +252,7 @@ class AttitudeEstimator:
         """
         return float(statistics.median(self._periods)) if self._periods else None
 
-    def update(self, stamp: float, gyro: np.ndarray, accel: np.ndarray) -> Estimate | None:
+    def update(self, stamp: float, gyro: Sequence[float], accel: Sequence[float]) -> Estimate | None:
         """Process one sample; None when it is rejected (non-finite, out of order, duplicate).
 
         A repeat of the previous sample returns the previous estimate (not processed twice).
