@@ -16,7 +16,8 @@ stamp (which one releases the demand depends on their order, as in the graph).
 
 Prints ``<node>_step_p50`` and ``<node>_step_p99`` in ms for ``estimator`` (the default
 complementary filter), ``estimator_mahony``, ``encoders``, ``controller`` (the default P law)
-and ``planner``.  ``--profile NODE`` prints a cProfile of that node's callbacks instead.
+and ``planner``.  ``--profile NODE`` prints a cProfile of that node's callbacks instead
+(``--sort tottime`` for the functions' own time).
 """
 
 from __future__ import annotations
@@ -104,7 +105,7 @@ def callbacks(nodes: dict) -> dict[str, list[tuple[str, callable]]]:
 
 
 def measure(nodes: dict, inputs, span_ns: int, repeats: int = REPEATS,
-            profile: str | None = None) -> dict[str, np.ndarray]:
+            profile: str | None = None, sort: str = 'cumulative') -> dict[str, np.ndarray]:
     """CPU seconds per step of each node (passes after the first), keyed by figure name."""
     routes = callbacks(nodes)
     steps: dict[str, dict[int, int]] = {name: {} for name in nodes}
@@ -125,7 +126,7 @@ def measure(nodes: dict, inputs, span_ns: int, repeats: int = REPEATS,
                 per_step = steps[figure]
                 per_step[step] = per_step.get(step, 0) + (t1 - t0)
     if profiler is not None:
-        pstats.Stats(profiler).sort_stats(os.environ.get('BENCH_SORT', 'cumulative')).print_stats(40)
+        pstats.Stats(profiler).sort_stats(sort).print_stats(40)
     return {figure: np.fromiter(s.values(), float) / NS_PER_S for figure, s in steps.items()}
 
 
@@ -133,6 +134,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--profile', choices=['estimator', 'estimator_mahony', 'encoders', 'controller',
                                               'planner'], help="print a cProfile of this node's callbacks")
+    parser.add_argument('--sort', default='cumulative', help='cProfile order (cumulative, tottime)')
     parser.add_argument('--repeats', type=int, default=REPEATS, help='passes over the bag (first: warm-up)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -141,7 +143,7 @@ def main() -> None:
     rclpy.init(context=ctx, domain_id=next_domain_id())   # a domain of its own, like the tests
     try:
         nodes = build_nodes(ctx)
-        times = measure(nodes, inputs, span_ns, args.repeats, args.profile)
+        times = measure(nodes, inputs, span_ns, args.repeats, args.profile, args.sort)
         published = nodes['planner'].counts['commands']
         for node in nodes.values():
             node.destroy_node()
