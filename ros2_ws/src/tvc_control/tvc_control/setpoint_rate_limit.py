@@ -18,7 +18,6 @@ the stroke because the segment between two lengths inside the stroke box is.
 
 from __future__ import annotations
 
-from dataclasses import replace
 
 import numpy as np
 
@@ -85,5 +84,5 @@ class SetpointRateLimit:
                        f'faster than an actuator can ({self.speed:.3f} m/s)')
         lengths = start + np.clip(step, -bound, bound)
         self.last = lengths
-        return replace(desired, lengths=lengths,
-                       length_rates=np.clip(desired.length_rates, -self.speed, self.speed))
+        return DesiredState(desired.q, desired.q_rate, lengths,
+                            np.clip(desired.length_rates, -self.speed, self.speed))

@@ -88,8 +88,9 @@ def quantize_target(valve: Valve, angle: float) -> float:
     if not math.isfinite(angle):
         raise ValueError(f'spool target must be finite, got {angle!r}')
     n = max_steps(valve)
-    k = min(max(float(np.rint(angle / valve.step_angle)), -n), n)
-    return k * valve.step_angle
+    x = angle / valve.step_angle
+    k = math.copysign(float(round(x)), x)      # numpy.rint: half to even, the sign of x kept (-0.0)
+    return min(max(k, -n), n) * valve.step_angle
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,7 +120,8 @@ class SpoolMotion:
     _times: np.ndarray = field(init=False, repr=False)
     _angles: np.ndarray = field(init=False, repr=False)
     _velocities: np.ndarray = field(init=False, repr=False)
-    # The same knots as Python floats, for the scalar path of :meth:`state`.
+    # The same knots and the accelerations as lists of float, for the scalar paths (state at
+    # one time, moving_intervals: a planner calls them on every command).
     _knots: tuple = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -129,19 +131,20 @@ class SpoolMotion:
             raise ValueError(f'durations {d.shape} and accelerations {a.shape} differ in length')
         d.setflags(write=False)
         a.setflags(write=False)
-        times = np.concatenate([[0.0], np.cumsum(d)])
-        for name in ('start_angle', 'start_velocity', 'target_angle'):
-            object.__setattr__(self, name, float(getattr(self, name)))
-        # knots in plain floats (the same float64 arithmetic, without numpy's per-element cost)
+        # In float arithmetic, term for term as the array forms: times are the running sum of the
+        # durations (numpy.cumsum adds in order), then the exact kinematics of each segment.
         dl, al = d.tolist(), a.tolist()
-        vel, ang = [self.start_velocity], [self.start_angle]
+        times, vel, ang = [0.0], [float(self.start_velocity)], [float(self.start_angle)]
         for k in range(len(dl)):
+            times.append(dl[k] if k == 0 else times[k] + dl[k])
             vel.append(vel[k] + al[k] * dl[k])
             ang.append(ang[k] + vel[k] * dl[k] + 0.5 * al[k] * dl[k] ** 2)
-        for name, value in (('durations', d), ('accelerations', a), ('_times', times),
-                            ('_angles', np.array(ang)), ('_velocities', np.array(vel))):
+        for name, value in (('durations', d), ('accelerations', a), ('_times', np.array(times)),
+                            ('_angles', np.array(ang)), ('_velocities', np.array(vel)),
+                            ('_knots', (times, ang, vel, al))):
             object.__setattr__(self, name, value)
-        object.__setattr__(self, '_knots', (times.tolist(), ang, vel, al))
+        for name in ('start_angle', 'start_velocity', 'target_angle'):
+            object.__setattr__(self, name, float(getattr(self, name)))
 
     @staticmethod
     def at_rest(angle: float) -> SpoolMotion:
@@ -159,7 +162,7 @@ class SpoolMotion:
         segment, ``(target_angle, 0)``.  ``t`` may be a scalar or an array.
         """
         if isinstance(t, (float, int)):
-            return self._scalar_state(float(t))
+            return self._state_at(float(t))
         tt = np.asarray(t, dtype=float)
         n = self.durations.size
         if n == 0:
@@ -178,14 +181,11 @@ class SpoolMotion:
             return float(pos), float(vel)
         return pos, vel
 
-    def _scalar_state(self, t: float) -> tuple[float, float]:
-        """:meth:`state` at one time, in plain floats (the same operations, without numpy's
-        per-call overhead on 0-d arrays)."""
+    def _state_at(self, t: float) -> tuple[float, float]:
+        """:meth:`state` at one time, in float arithmetic (the array form, term for term)."""
         times, angles, velocities, accelerations = self._knots
         n = len(accelerations)
-        if n == 0:
-            return self.target_angle, 0.0
-        if t >= times[-1]:
+        if n == 0 or t >= times[-1]:
             return self.target_angle, 0.0
         k = min(max(bisect.bisect_right(times, t) - 1, 0), n - 1)
         dt = max(t - times[k], 0.0)
@@ -216,8 +216,8 @@ class SpoolMotion:
         changing sign inside a segment splits the interval at the zero crossing.
         """
         current: list | None = None
-        times, _, velocities, _ = self._knots
-        for k in range(len(times) - 1):
+        times, _, velocities, accelerations = self._knots
+        for k in range(len(accelerations)):
             t0, t1 = times[k], times[k + 1]
             if t1 <= t0:
                 continue
@@ -225,7 +225,7 @@ class SpoolMotion:
             s0 = _sign(v0, rest_velocity)
             s1 = _sign(v1, rest_velocity)
             if s0 and s1 and s0 != s1:
-                tc = t0 + abs(v0 / self.accelerations[k])
+                tc = t0 + abs(v0 / accelerations[k])
                 pieces = [(t0, tc, s0), (tc, t1, s1)]
             elif s0 or s1:
                 pieces = [(t0, t1, s0 or s1)]
@@ -272,33 +272,30 @@ class SpoolMotion:
             return limit + tol * max(1.0, abs(limit))
 
         out: list[str] = []
-        # plain floats: a profile has a few segments, where numpy's per-call cost dominates
-        _, knot_angles, velocities, accelerations = self._knots
-        durations = self.durations.tolist()
-        values = [self.start_angle, self.start_velocity, self.target_angle, *durations, *accelerations]
-        if not all(math.isfinite(x) for x in values):
+        values = np.concatenate([[self.start_angle, self.start_velocity, self.target_angle],
+                                 self.durations, self.accelerations])
+        if not np.all(np.isfinite(values)):
             return ['non-finite value in the profile']
-        if any(x < 0.0 for x in durations):
-            out.append(f'negative segment duration {min(durations):.3g} s')
+        if np.any(self.durations < 0.0):
+            out.append(f'negative segment duration {self.durations.min():.3g} s')
         a_max = valve.max_acceleration
-        if any(abs(x) > slack(a_max) for x in accelerations):
-            out.append(f'acceleration {max(abs(x) for x in accelerations):.6g} rad/s^2 > {a_max} rad/s^2')
+        if np.any(np.abs(self.accelerations) > slack(a_max)):
+            out.append(f'acceleration {np.abs(self.accelerations).max():.6g} rad/s^2 > {a_max} rad/s^2')
         v_cap = velocity_cap(valve)
-        if any(abs(x) > slack(v_cap) for x in velocities):
-            out.append(f'speed {max(abs(x) for x in velocities):.6g} rad/s > {v_cap:.6g} rad/s')
+        if np.any(np.abs(self._velocities) > slack(v_cap)):
+            out.append(f'speed {np.abs(self._velocities).max():.6g} rad/s > {v_cap:.6g} rad/s')
         # Extreme angles: at the knots or where the speed crosses zero in a segment.
-        angles = list(knot_angles)
-        for k, (a, d) in enumerate(zip(accelerations, durations)):
-            if a != 0.0 and d > 0.0:
-                tv = -velocities[k] / a
-                if 0.0 < tv < d:
-                    angles.append(knot_angles[k] + 0.5 * velocities[k] * tv)
+        angles = list(self._angles)
+        for k in np.flatnonzero((self.accelerations != 0.0) & (self.durations > 0.0)):
+            tv = -self._velocities[k] / self.accelerations[k]
+            if 0.0 < tv < self.durations[k]:
+                angles.append(self._angles[k] + 0.5 * self._velocities[k] * tv)
         if max(abs(x) for x in angles + [self.target_angle]) > slack(valve.stroke):
             out.append(f'angle {max(abs(x) for x in angles + [self.target_angle]):.6g} rad '
                        f'beyond the stroke {valve.stroke:.6g} rad')
-        if abs(velocities[-1]) > tol or abs(knot_angles[-1] - self.target_angle) > tol:
-            out.append(f'does not end at rest on the target: ends at {knot_angles[-1]:.9g} rad, '
-                       f'{velocities[-1]:.3g} rad/s, target {self.target_angle:.9g} rad')
+        if abs(self._velocities[-1]) > tol or abs(self._angles[-1] - self.target_angle) > tol:
+            out.append(f'does not end at rest on the target: ends at {self._angles[-1]:.9g} rad, '
+                       f'{self._velocities[-1]:.3g} rad/s, target {self.target_angle:.9g} rad')
         steps = self.target_angle / valve.step_angle
         if abs(steps - round(steps)) > tol:
             out.append(f'target {self.target_angle:.9g} rad is not a whole number of steps ({steps:.6f})')
@@ -312,14 +309,14 @@ class SpoolMotion:
             last = (ts, te, s)
         # Minimum step rate: speeds in (0, v_min) only crossed at full acceleration.
         v_min = min_step_velocity(valve)
-        for k in range(len(durations)):
-            if durations[k] <= 0.0 or abs(accelerations[k]) >= a_max - tol * max(1.0, a_max):
+        for k in range(self.durations.size):
+            if self.durations[k] <= 0.0 or abs(self.accelerations[k]) >= a_max - tol * max(1.0, a_max):
                 continue
-            v0, v1 = velocities[k], velocities[k + 1]
+            v0, v1 = self._velocities[k], self._velocities[k + 1]
             low = 0.0 if v0 * v1 < 0.0 else min(abs(v0), abs(v1))
             if max(abs(v0), abs(v1)) > rest_v and low < v_min:
                 out.append(f'segment {k} moves at {low:.3g} rad/s, below the minimum step rate '
-                           f'({v_min:.3g} rad/s) at {accelerations[k]:.6g} rad/s^2 < full acceleration')
+                           f'({v_min:.3g} rad/s) at {self.accelerations[k]:.6g} rad/s^2 < full acceleration')
         return out
 
 
