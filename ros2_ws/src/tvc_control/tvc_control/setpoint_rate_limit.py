@@ -18,7 +18,6 @@ the stroke because the segment between two lengths inside the stroke box is.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from .actuator_targets import DesiredState
