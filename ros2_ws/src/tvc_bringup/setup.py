@@ -30,6 +30,7 @@ setup(
             'evaluate = tvc_bringup.evaluate:main',
             'replay = tvc_bringup.replay:main',
             'identify = tvc_bringup.identify:main',
+            'keys = tvc_bringup.keys:main',
         ],
     },
 )

@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ValveCommand.msg"
   "msg/ActuatorState.msg"
   "msg/GroundTruth.msg"
+  "msg/Auth.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -12,6 +12,7 @@ same ``valves/command``.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,6 +40,12 @@ ROS_PARAMETERS = ('use_sim_time',)
 ATTITUDE_SOURCES = ('estimator', 'encoders')
 SOURCE_INPUT = {'encoders': 'gimbal/joint_states', 'estimator': 'imu/lower/data_raw'}   # attitude source's input
 GRAPHS = ('sim', 'hardware')
+#: ``auth``: authenticated attitude, demands and commands in the hardware graph only (default), in both, in neither.
+AUTH_CHOICES = ('hardware', 'on', 'off')
+#: Where the graph reads its keys from (``tools/ros2run tvc_bringup keys create`` writes them).
+DEFAULT_KEY_DIR = '~/.config/tvc/keys'
+#: The nodes that sign or verify (given ``auth.key_dir`` when auth is on).
+AUTH_NODES = ('estimator', 'encoders', 'controller', 'planner', 'plant', 'daq_bridge')
 
 
 @dataclass
@@ -104,6 +111,8 @@ class GraphOptions:
     port: str = SERIAL_SPEC['port'].default     # hardware only
     live: bool = False             # serve the graph read-only to Foxglove (tvc_viz live, ws://127.0.0.1:8765)
     config_dir: str = ''           # directory of per-node YAML files ('' = packaged)
+    auth: str = AUTH_CHOICES[0]    # which graphs sign and verify (AUTH_CHOICES)
+    key_dir: str = DEFAULT_KEY_DIR  # the graph's keys, when auth is on
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)   # node name -> parameter overrides
 
     def validate(self) -> None:
@@ -168,6 +177,9 @@ ARGUMENTS = {a.name: a for a in [
     _argument('live', 'serve the graph read-only to Foxglove (tvc_viz live server, ws://127.0.0.1:8765)'),
     _argument('config_dir', "directory of per-node parameter override files <node>.yaml ('': each "
               "package's config/)"),
+    _argument('auth', 'authenticated attitude, valves/demand and valves/command (HMAC-SHA256 tags, '
+              'README): in the hardware graph only, in every graph, or off', choices=AUTH_CHOICES),
+    _argument('key_dir', 'directory of the keys when auth is on (tools/ros2run tvc_bringup keys create DIR)'),
 ]}
 
 
@@ -208,6 +220,23 @@ def control_nodes(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         NodeSpec('tvc_control', 'planner', 'planner', dict(sim_time),
                  _config(opts, 'tvc_control', 'planner', share)),
     ]
+    return nodes
+
+
+def _apply_auth(nodes: list[NodeSpec], opts: GraphOptions, graph: str) -> list[NodeSpec]:
+    """Point every signing and verifying node at the key directory when ``auth`` is on for ``graph``.
+
+    The controller accepts attitudes from the attitude source only; the other receivers' accepted
+    senders are their spec defaults (planner: controller; plant and bridge: planner).
+    """
+    if opts.auth == 'off' or (opts.auth == 'hardware' and graph != 'hardware'):
+        return nodes
+    key_dir = os.path.abspath(os.path.expanduser(opts.key_dir))
+    for n in nodes:
+        if n.name in AUTH_NODES:
+            n.parameters['auth.key_dir'] = key_dir
+        if n.name == 'controller':
+            n.parameters['auth.accept'] = opts.attitude_source
     return nodes
 
 
@@ -275,7 +304,7 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         plant.parameters['start_clock_subscribers'] = sum(bool(n.parameters.get('use_sim_time')) for n in others) + \
             sum(n.executable == 'trajectory' for n in others)
     nodes = others + [plant]
-    return _apply_overrides(nodes, opts)
+    return _apply_overrides(_apply_auth(nodes, opts, 'sim'), opts)
 
 
 def hardware_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
@@ -284,8 +313,8 @@ def hardware_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
     opts.mode = 'realtime'
     bridge = NodeSpec('tvc_daq_bridge', 'serial', 'daq_bridge', {'port': opts.port},
                       _config(opts, 'tvc_daq_bridge', 'serial', share), required=True)
-    return _apply_overrides(recorder_node(opts) + control_nodes(opts, share) + view_nodes(opts, 'attitude')
-                            + [bridge], opts)
+    nodes = recorder_node(opts) + control_nodes(opts, share) + view_nodes(opts, 'attitude') + [bridge]
+    return _apply_overrides(_apply_auth(nodes, opts, 'hardware'), opts)
 
 
 def _apply_overrides(nodes: list[NodeSpec], opts: GraphOptions) -> list[NodeSpec]:

@@ -35,6 +35,7 @@ from rclpy.node import Node
 
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import PlatformKinematics
+from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec, parameter_changes
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import header_seconds
@@ -65,6 +66,8 @@ class ControllerNode(Node):
         joint, stale, setpoint_stale = p['joint'], p['stale_periods'], p['setpoint_stale_periods']
         await_setpoint, wait, rate = p['await_setpoint'], p['setpoint_wait'], p['rate']
         self._period = 1.0 / rate
+        self._auth = MessageVerifier(self, p, Attitude, 'attitude')   # KeyFileError (exit 2) on an unusable key
+        self._signer = MessageSigner(p, ValveDemand)
 
         self._targets = ActuatorTargets(PlatformKinematics(self._platform, joint))
         self._gate = DemandGate(self._build({}), self._targets, self._period,
@@ -118,6 +121,8 @@ class ControllerNode(Node):
             self._release()
 
     def _on_attitude(self, msg: Attitude) -> None:
+        if not self._auth.accept(msg):       # as if it never came: the watchdog nulls without genuine ones
+            return
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
         if not all(math.isfinite(v) for v in values):
             self.counts['rejected_attitude'] += 1
@@ -168,6 +173,7 @@ class ControllerNode(Node):
         saturated = [bool(abs(u) >= limit) for u in d.output]
         msg.saturated = saturated
         msg.status, msg.reason = d.status, d.reason
+        self._signer.sign(msg)
         self._pub.publish(msg)
         self.counts['demands'] += 1
         self.counts['null_demands'] += d.status != ValveDemand.STATUS_OK
@@ -200,7 +206,7 @@ class ControllerNode(Node):
              KeyValue(key='parameter_changes', value=str(parameter_changes(self)))]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [status]
+        arr.status = [status] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
 
 

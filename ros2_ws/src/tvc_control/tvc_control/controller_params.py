@@ -21,6 +21,7 @@ from __future__ import annotations
 from tvc_model.kinematics import DEFAULT_JOINT, JOINTS
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import DEFAULT_LOAD, PLATFORM_FILE, Platform
+from tvc_runtime.authentication import auth_params
 
 from .controllers import CONTROLLER_GAINS, GAIN_NAMES, KINDS
 
@@ -102,4 +103,5 @@ def controller_spec(platform: Platform) -> ParamSpec:
               lo=0.001, hi=10.0),
         Param('rate', platform.daq.rate, 'control rate: stale detection and nominal dt (default: the '
               'DAQ rate)', 'Hz', lo=1.0, hi=1000.0),
+        *auth_params(sender='controller', accept='estimator'),   # signs valves/demand, checks attitude
     ])

@@ -13,6 +13,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from tvc_interfaces.msg import ValveCommand, ValveDemand
+from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.runner import run
 
@@ -42,6 +43,8 @@ class PlannerNode(Node):
         platform, p = declare_platform_spec(self, planner_spec, self._on_set_parameters)
         self._valve = platform.valve
         self._period = p['period']
+        self._auth = MessageVerifier(self, p, ValveDemand, 'valves/demand')   # KeyFileError: exit 2
+        self._signer = MessageSigner(p, ValveCommand)
         self.core = ValvePlanning(self._valve, self._period, self.get_logger())
         self.counts = self.core.counts
         self._reported = dict(self.counts)
@@ -58,8 +61,11 @@ class PlannerNode(Node):
             self._period = self.core.period = changes['period']
 
     def _on_demand(self, msg: ValveDemand) -> None:
+        if not self._auth.accept(msg):       # as if it never came: the plant's and the bridge's watchdogs null
+            return
         cmd = self.core.on_demand(msg)
         if cmd is not None:
+            self._signer.sign(cmd)
             self._pub.publish(cmd)
 
     def _publish_diagnostics(self) -> None:
@@ -75,7 +81,7 @@ class PlannerNode(Node):
             [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [status]
+        arr.status = [status] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
 
 

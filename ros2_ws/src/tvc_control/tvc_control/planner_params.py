@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import PLATFORM_FILE, Platform
+from tvc_runtime.authentication import auth_params
 
 
 def planner_spec(platform: Platform) -> ParamSpec:
@@ -18,4 +19,5 @@ def planner_spec(platform: Platform) -> ParamSpec:
         PLATFORM_FILE,
         Param('period', platform.daq.period, 'control period; command.step = round(stamp / period) '
               '(default: 1 / platform daq.rate)', 's', lo=1e-4, hi=1.0, dynamic=True),
+        *auth_params(sender='planner', accept='controller'),   # signs valves/command, checks valves/demand
     ])

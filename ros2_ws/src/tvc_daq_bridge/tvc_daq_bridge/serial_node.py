@@ -71,6 +71,7 @@ from tvc_model.param_spec import ParamSpecError
 from tvc_model.params import ParameterError, load_platform
 from tvc_model.sensor_scaling import SensorScaling
 from tvc_runtime import hardware_messages as hw
+from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import from_ns, header_ns
@@ -122,6 +123,7 @@ class SerialBridgeNode(LifecycleNode):
         self._pubs: dict = {}
         self._sub = None
         self._diag_pub = None
+        self._auth: MessageVerifier | None = None
         self._lock = threading.Lock()          # guards the stamp memory and the counters below
         self._stamps: collections.OrderedDict[int, tuple[int, int]] = collections.OrderedDict()
         self.latencies_ns: collections.deque = collections.deque(maxlen=LATENCY_MEMORY)
@@ -160,7 +162,8 @@ class SerialBridgeNode(LifecycleNode):
             if lo > hi:
                 raise ValueError(f'reconnect_backoff_min {lo} > reconnect_backoff_max {hi}')
             self.clock = DaqClock(drift_ppm=self._param('clock_drift_ppm'))
-        except (ParameterError, CalibrationError, ValueError) as exc:
+            self._auth = MessageVerifier(self, self._values, ValveCommand, 'valves/command')
+        except (ParameterError, CalibrationError, ValueError) as exc:   # KeyFileError is a ValueError
             self.get_logger().error(f'bad parameters: {exc}')
             self.configure_error = str(exc)
             return TransitionCallbackReturn.FAILURE
@@ -311,6 +314,8 @@ class SerialBridgeNode(LifecycleNode):
 
     def _on_command(self, cmd: ValveCommand) -> None:
         self.counters['commands_received'] += 1
+        if not self._auth.accept(cmd):       # as if it never came: the valves stay at null, or the watchdog nulls
+            return
         if self._link is None or not self._link.connected:
             self.counters['commands_disconnected'] += 1
             return
@@ -392,7 +397,7 @@ class SerialBridgeNode(LifecycleNode):
     def _publish_diagnostics(self) -> None:
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [self.diagnostics()]
+        arr.status = [self.diagnostics()] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import PLATFORM_FILE
+from tvc_runtime.authentication import auth_params
 
 _C = 'calibration.'
 
@@ -60,4 +61,5 @@ SERIAL_SPEC = ParamSpec('daq_bridge', [
           'counts'),
     Param(f'{_C}spool_counts_per_rev', 4000, 'spool encoder counts per revolution (Autonics E40S6-1000: '
           '1000 PPR in quadrature, sec. 5.3)', 'counts', lo=1, hi=10_000_000),
+    *auth_params(accept='planner'),   # checks valves/command
 ])

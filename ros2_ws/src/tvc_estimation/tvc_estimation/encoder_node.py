@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from tvc_interfaces.msg import Attitude
 from tvc_runtime.hardware_messages import JOINT_NAMES
+from tvc_runtime.message_auth import MessageSigner
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import header_seconds
@@ -40,6 +41,7 @@ class EncoderNode(Node):
                                                  # `tvc_estimation complementary`)
         self.fixed_frame = p['fixed_frame']
         self.core = EncoderAttitude()
+        self._signer = MessageSigner(p, Attitude)   # KeyFileError (exit 2) on an unusable key
         self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, 'gimbal/joint_states', self._on_joints,
@@ -58,8 +60,8 @@ class EncoderNode(Node):
         if est is None and not (math.isfinite(alpha) and math.isfinite(beta)):
             self.get_logger().error(f'encoder marked invalid (alpha, beta) = ({alpha}, {beta}): '
                                     'attitude degraded', throttle_duration_sec=1.0)
-            self.attitude_pub.publish(degraded_attitude_message(msg.header.stamp, self.fixed_frame,
-                                                                Attitude.SOURCE_ENCODERS))
+            self._publish(degraded_attitude_message(msg.header.stamp, self.fixed_frame,
+                                                    Attitude.SOURCE_ENCODERS))
             return
         if est is None:
             c = self.core.counters
@@ -67,8 +69,11 @@ class EncoderNode(Node):
                                    f'order {c.out_of_order}, duplicate {c.duplicate} so far)',
                                    throttle_duration_sec=5.0)
             return
-        self.attitude_pub.publish(attitude_message(est, msg.header.stamp, self.fixed_frame,
-                                                   Attitude.SOURCE_ENCODERS))
+        self._publish(attitude_message(est, msg.header.stamp, self.fixed_frame, Attitude.SOURCE_ENCODERS))
+
+    def _publish(self, attitude: Attitude) -> None:
+        self._signer.sign(attitude)
+        self.attitude_pub.publish(attitude)
 
     def _publish_diagnostics(self) -> None:
         c = self.core.counters

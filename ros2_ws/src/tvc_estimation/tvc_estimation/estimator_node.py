@@ -19,6 +19,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 from tvc_interfaces.msg import Attitude
 from tvc_model.params import load_platform
+from tvc_runtime.message_auth import MessageSigner
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import header_seconds
@@ -37,6 +38,7 @@ class EstimatorNode(Node):
         config = estimator_config(p)
         self.estimator = AttitudeEstimator(load_platform(), config)   # ValueError on bad choices
         self.fixed_frame = p['fixed_frame']
+        self._signer = MessageSigner(p, Attitude)   # KeyFileError (exit 2) on an unusable key
         self.source = (Attitude.SOURCE_COMPLEMENTARY if config.filter == 'complementary'
                        else Attitude.SOURCE_ESTIMATOR)
         self.imu_topic = f'imu/{config.imu}/data_raw'
@@ -73,6 +75,7 @@ class EstimatorNode(Node):
             return
         self._log_calibration()
         attitude = attitude_message(est, msg.header.stamp, self.fixed_frame, self.source)
+        self._signer.sign(attitude)
         self.attitude_pub.publish(attitude)
         self.imu_pub.publish(imu_message(est, msg, attitude.orientation))
 

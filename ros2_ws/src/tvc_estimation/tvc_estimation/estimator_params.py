@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from tvc_model.kinematics import DEFAULT_JOINT, JOINTS
 from tvc_model.param_spec import Param, ParamSpec
+from tvc_runtime.authentication import auth_params
 
 from .calibration import CalibrationLimits
 from .estimator import IMUS, TUNABLE, EstimatorConfig
@@ -65,6 +66,7 @@ def _estimator_spec() -> ParamSpec:
         limit('accel_bias_max', 'largest believable accelerometer bias (a larger offset from '
               '[0, 0, g] means tilted or accelerating)', 'm/s^2', 1e-9, 100.0),
         DIAGNOSTICS_PERIOD,
+        *auth_params(sender='estimator'),   # signs attitude
     ])
 
 
@@ -75,6 +77,7 @@ ENCODERS_SPEC = ParamSpec('encoders', [
           choices=('gimbaled',)),
     FIXED_FRAME,
     DIAGNOSTICS_PERIOD,
+    *auth_params(sender='encoders'),   # signs attitude
 ])
 
 

@@ -23,3 +23,4 @@ geometry_msgs/Vector3 angular_velocity  # rad/s, of S relative to F, in frame S
 float64 spin_rate            # rad/s, angular velocity component along z'' (sec. 6.3.1)
 uint8 source
 uint16 status
+tvc_interfaces/Auth auth            # sender, counter, tag (Auth.msg); all zero when not signed

@@ -14,3 +14,4 @@ float64[2] length_error        # m, desired - actual
 bool[2] saturated              # output at the +-limit
 uint8 status
 string reason                  # human-readable cause when status != STATUS_OK
+tvc_interfaces/Auth auth            # sender, counter, tag (Auth.msg); all zero when not signed

@@ -32,6 +32,7 @@ from tvc_interfaces.msg import GroundTruth, ValveCommand
 
 from tvc_model.sensor_scaling import SensorScaling
 from tvc_runtime import hardware_messages as hw
+from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import from_ns, header_ns
@@ -74,6 +75,7 @@ class PlantNode(Node):
         self.joint = p['joint']
         self.period = p['period']
         self.command_timeout = p['command_timeout']
+        self._auth = MessageVerifier(self, p, ValveCommand, 'valves/command')   # KeyFileError: exit 2
         if self.mode == 'lockstep' and self.get_parameter('use_sim_time').value:
             raise ValueError('use_sim_time must be false in lockstep mode: the plant is the clock source')
         self._node_subscriptions = node_subscription_pairs(self._names('start_node_subscriptions'))
@@ -177,6 +179,8 @@ class PlantNode(Node):
                 self._advance_lockstep(None)
 
     def _on_command(self, msg: ValveCommand) -> None:
+        if not self._auth.accept(msg):       # as if it never came: the timeout / watchdog nulls the valves
+            return
         stamp = header_ns(msg.header)
         if self.mode == 'realtime':
             if self.run.answers_published(stamp):
@@ -258,7 +262,7 @@ class PlantNode(Node):
                                     message=seals.message)
         st_seals.values = [KeyValue(key=k, value=v) for k, v in seals.values.items()]
         self._pub_diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
-                                               status=[st, st_seals]))
+                                               status=[st, st_seals] + self._auth.statuses(self.get_name())))
 
 
 def _finish(node: PlantNode, drain) -> None:

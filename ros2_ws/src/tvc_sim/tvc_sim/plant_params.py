@@ -12,6 +12,7 @@ import math
 from tvc_model.kinematics import DEFAULT_JOINT, JOINTS
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import DEFAULT_LOAD, PLATFORM_FILE, Platform
+from tvc_runtime.authentication import auth_params
 
 from .plant_model import FLUIDS
 
@@ -50,4 +51,5 @@ def plant_spec(platform: Platform) -> ParamSpec:
         Param('initial_theta', 0.0, 'initial tilt of the table axis (fig. 6.1)', 'rad', lo=0.0, hi=0.6),
         Param('initial_phi', 0.0, 'initial azimuth of the tilt (fig. 6.1)', 'rad', lo=-math.pi, hi=math.pi),
         PLATFORM_FILE,
+        *auth_params(accept='planner'),   # checks valves/command
     ])
