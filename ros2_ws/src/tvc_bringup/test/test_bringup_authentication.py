@@ -26,6 +26,7 @@ from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 from rcl_interfaces.msg import ParameterEvent
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from tvc_control.valve_planning import ValvePlanning
@@ -212,3 +213,110 @@ def test_a_strangers_activation_and_commands_do_not_move_a_valve(bridge_rig, key
     assert spin_until(executor, lambda: r[Rejection.REPLAYED] == replayed + 1, timeout=WALL)
     spin_for(executor, 0.1)
     assert bridge.counters['commands_forwarded'] == forwarded
+
+
+def test_the_plant_refuses_a_strangers_commands_and_takes_the_planners(key_dir, node_factory, executor):
+    plant = node_factory(PlantNode, parameter_overrides=[Parameter('mode', value='realtime'),
+                                                         Parameter('auth.key_dir', value=key_dir)])
+    stranger = node_factory('stranger')
+    pub = stranger.create_publisher(ValveCommand, 'valves/command', RELIABLE)
+    spools, planner, genuine = [], _signer(key_dir, 'planner', ValveCommand), [False]
+
+    def answer(m):                         # every set answered with a full-stroke command stamped with it
+        cmd = _full_stroke(m.header.stamp)
+        if genuine[0]:
+            planner.sign(cmd)
+        pub.publish(cmd)
+
+    stranger.create_subscription(GroundTruth, 'sim/ground_truth', lambda m: (spools.append(max(
+        abs(a) for a in m.spool_angle)), answer(m)), RELIABLE)
+    assert spin_until(executor, lambda: plant._auth.rejected >= 25, timeout=WALL)
+    assert max(spools) < 1e-3 and plant._auth.core.accepted == 0    # the spools rest at the null
+    genuine[0] = True
+    assert spin_until(executor, lambda: max(spools[-5:]) > 0.2 * PLATFORM.valve.stroke, timeout=WALL)
+    assert plant._auth.core.accepted > 0
+
+
+def _result(executor, future):
+    assert spin_until(executor, future.done, timeout=WALL)
+    return future.result()
+
+
+def _ints(statuses, part, key):
+    values, _ = _values(statuses, part)
+    return int(values[key]) if values else 0
+
+
+def test_hardware_graph_rejects_strangers_spoofs_and_replays_and_leaks_no_key(
+        tmp_path, key_dir, ros_domain, node_factory, executor):
+    link, bag = str(tmp_path / 'daq'), tmp_path / 'bag'
+    platform = load_platform()
+    emu = DaqEmulator(platform, 'gimbaled', link=link, seed=3)
+    opts = parse_launch_arguments(['joint:=gimbaled', 'attitude_source:=encoders', f'port:={link}',
+                                   f'key_dir:={key_dir}', 'record:=true', f'bag:={bag}'])
+    graph = Graph(hardware_graph(opts, share_directory), opts.namespace, env=ros_env(ros_domain))
+    secrets = [key_path(key_dir, s).read_text().strip() for s in SENDERS]
+    secrets += [bytes.fromhex(k) for k in secrets]
+    stranger = node_factory('stranger', namespace=opts.namespace)
+    diag, events, genuine = [], [], {'attitude': [], 'command': []}
+    stranger.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diag.extend(m.status), RELIABLE)
+    stranger.create_subscription(ParameterEvent, '/parameter_events', events.append, RELIABLE)
+    joints = []
+    stranger.create_subscription(JointState, 'gimbal/joint_states', lambda m: joints.append(m.header.stamp),
+                                 qos_profile_sensor_data)
+    stranger.create_subscription(Attitude, 'attitude', genuine['attitude'].append, RELIABLE)
+    stranger.create_subscription(ValveCommand, 'valves/command', lambda m: m.auth.sender == 'planner' and
+                                 genuine['command'].append(m), RELIABLE)
+    commands = stranger.create_publisher(ValveCommand, 'valves/command', RELIABLE)
+    attitudes = stranger.create_publisher(Attitude, 'attitude', RELIABLE)
+    try:
+        emu.start()
+        graph.start(only=[n.name for n in graph.nodes if n.name != 'trajectory'])
+        assert spin_until(executor, lambda: len(emu.received) >= 25 and genuine['command'] and
+                          genuine['attitude'], timeout=2 * WALL), \
+            f'the authenticated chain did not come up (exit codes: { {n: p.poll() for n, p in graph.procs.items()} })'
+        n0 = len(emu.received)
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline:
+            stamp = joints[-1]
+            for cmd in (_full_stroke(stamp), _full_stroke(stranger.get_clock().now().to_msg()),
+                        genuine['command'][0]):                    # copied stamp, stamp now, a replay
+                commands.publish(cmd)
+            spoof = Attitude(theta=0.3, alpha=0.3, beta=-0.2, source=Attitude.SOURCE_ENCODERS)
+            spoof.header.stamp, spoof.header.frame_id = stamp, genuine['attitude'][0].header.frame_id
+            spoof.orientation.w = 1.0
+            attitudes.publish(spoof)
+            attitudes.publish(genuine['attitude'][0])
+            spin_for(executor, platform.daq.period)
+
+        def counted():
+            return all(_ints(diag, part, key) > 0 for part, key in (
+                ('valves/command authentication', 'rejected.unsigned'),
+                ('valves/command authentication', 'rejected.replayed'),
+                ('attitude authentication', 'rejected.unsigned'),
+                ('attitude authentication', 'rejected.replayed')))
+
+        assert spin_until(executor, counted, timeout=WALL), [s for s in diag if 'authentication' in s.name][-3:]
+        frames = [f for _, f in list(emu.received)[n0:]]
+        assert len(frames) >= 25 and all(f.null for f in frames), 'a valve left the null the chain holds'
+        assert all(p.poll() is None for p in graph.procs.values())
+        assert not any(s.encode() in ' '.join(graph.command(n)).encode() for n in graph.nodes
+                       for s in secrets[:4])
+        for node in ('daq_bridge', 'planner', 'controller', 'encoders'):     # every parameter value, asked
+            client = AsyncParameterClient(stranger, f'/{opts.namespace}/{node}')
+            assert client.wait_for_services(timeout_sec=WALL)
+            names = _result(executor, client.list_parameters()).result.names
+            values = _result(executor, client.get_parameters(names)).values
+            assert 'auth.key_dir' in names and not any(
+                s in repr(values).encode() for s in (k if isinstance(k, bytes) else k.encode() for k in secrets))
+    finally:
+        try:
+            graph.shutdown()
+        finally:
+            emu.stop()
+    recorded = b''.join(p.read_bytes() for p in Path(bag).rglob('*') if p.is_file())
+    assert len(recorded) > 10_000 and b'valves/command' in recorded
+    for s in secrets:
+        needle = s if isinstance(s, bytes) else s.encode()
+        assert needle not in recorded, 'a key is in the bag'
+        assert not any(needle in repr(e).encode() for e in events), 'a key is on /parameter_events'

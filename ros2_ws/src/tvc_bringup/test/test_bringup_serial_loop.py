@@ -73,6 +73,7 @@ from tvc_bags.series import Series, load_series
 from tvc_sim.daq_emulator import DaqEmulator, EmulatorStats
 from tvc_daq_bridge.protocol import WATCHDOG_PERIODS
 from tvc_model.params import load_platform
+from tvc_runtime.authentication import create_keys
 from tvc_testing.fixtures import ros_env
 
 from tvc_bringup.ament import share_directory
@@ -182,7 +183,9 @@ def _run(directory: Path, domain: int, firmware: str) -> tuple[Path, EmulatorSta
     platform = load_platform()
     platform.load('load1')
     emu = DaqEmulator(platform, 'gimbaled', 'load1', link=str(link), firmware=firmware)
-    opts = parse_launch_arguments(['joint:=gimbaled', 'load:=load1', 'attitude_source:=encoders',
+    create_keys(directory / 'keys')                  # the hardware graph's authenticated chain
+    opts = parse_launch_arguments([f'key_dir:={directory / "keys"}', 'joint:=gimbaled', 'load:=load1',
+                                   'attitude_source:=encoders',
                                    f'port:={link}', 'trajectory:=circle', 'controller:=p',
                                    f'trajectory.rest_duration:={REST_S}', 'record:=true', f'bag:={bag}',
                                    f'namespace:={NAMESPACE}'])

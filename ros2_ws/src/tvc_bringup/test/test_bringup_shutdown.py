@@ -41,6 +41,7 @@ from lifecycle_msgs.srv import ChangeState
 from tvc_bringup.ament import find_executable, share_directory
 from tvc_bringup.graph import hardware_graph, simulation_graph
 from tvc_bringup.launcher import GRACE_SIGINT, Graph, parse_launch_arguments
+from tvc_runtime.authentication import create_keys
 from tvc_testing.fixtures import ros_env, spin_until
 
 ROUNDS = int(os.environ.get('TVC_SHUTDOWN_ROUNDS', '1'))   # the acceptance run: TVC_SHUTDOWN_ROUNDS=10
@@ -151,7 +152,8 @@ def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kin
     extra, emu = [], None
     if kind == 'hardware':
         emu, link = _hardware_port(tmp_path, env)
-        extra = [f'port:={link}']
+        create_keys(tmp_path / 'keys')                      # the hardware graph authenticates by default
+        extra = [f'port:={link}', f'key_dir:={tmp_path / "keys"}']
     else:
         extra = ['mode:=realtime', 'duration:=0']
     opts = parse_launch_arguments([*extra, 'record:=true', f'bag:={tmp_path / "bag"}', 'namespace:=shut'])

@@ -1,0 +1,140 @@
+"""The cost of the authenticated chain (issue 12, item 4).
+
+Figures (``NAME: VALUE UNIT``):
+
+* ``auth_sign_<msg>`` / ``auth_verify_<msg>``: CPU time (``time.thread_time_ns``,
+  median of 3000) of signing one message (canonical encoding, counter,
+  HMAC-SHA256) and of verifying it (encoding, tag, freshness), for the three
+  authenticated types; ``auth_chain_cpu``: the sum over the chain (attitude,
+  demand and command each signed once and verified once).
+* ``auth_off_realtime_latency_p50/p99`` and ``auth_on_realtime_latency_p50/p99``:
+  sensor-to-command latency of the real-time simulation graph (plant, estimator,
+  trajectory, controller, planner as processes; :class:`LatencyProbe`), with
+  authentication off and on (keys made in a temporary directory), alternated
+  ROUNDS times within this one run so that both see the same machine load;
+  ``auth_added_realtime_latency_p99``: on minus off (the goal: at most 0.1 ms;
+  on a loaded machine the wall-clock difference is noise around the CPU cost above).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import threading
+import time
+
+import numpy as np
+
+ROUNDS = 2
+SECONDS = 10.0        # wall s sampled per run
+WARM_UP = 4.0         # wall s after start before sampling (discovery, calibration)
+DOMAIN = 78
+
+
+def _cpu_us(fn, n: int = 3000) -> float:
+    samples = []
+    for _ in range(n):
+        t0 = time.thread_time_ns()
+        fn()
+        samples.append(time.thread_time_ns() - t0)
+    return statistics.median(samples) * 1e-3
+
+
+def message_costs(key_dir: str) -> float:
+    """Print the sign and verify costs; return their sum over the chain, us."""
+    import rclpy.logging
+    from tvc_interfaces.msg import Attitude, SpoolProfile, ValveCommand, ValveDemand
+    from tvc_runtime.message_auth import MessageSigner, MessageVerifier
+
+    class _Node:
+        def get_logger(self):
+            return rclpy.logging.get_logger('bench')
+
+    cmd = ValveCommand(valves=[SpoolProfile(durations=[0.01, 0.005, 0.005], accelerations=[3.0, 0.0, -3.0])
+                               for _ in range(2)])
+    total = 0.0
+    for name, msg, sender in (('attitude', Attitude(), 'estimator'), ('demand', ValveDemand(reason='ok'),
+                                                                      'controller'), ('command', cmd, 'planner')):
+        values = {'auth.key_dir': key_dir, 'auth.sender': sender, 'auth.accept': sender, 'auth.window': 5.0}
+        signer, verifier = MessageSigner(values, type(msg)), MessageVerifier(_Node(), values, type(msg), name)
+        sign = _cpu_us(lambda: signer.sign(msg))
+        signed = []
+
+        def fresh():
+            signer.sign(msg)
+            signed.append(verifier.accept(msg))
+        both = _cpu_us(fresh)
+        assert all(signed)
+        verify = both - sign
+        print(f'auth_sign_{name}: {sign:.1f} us', flush=True)
+        print(f'auth_verify_{name}: {verify:.1f} us', flush=True)
+        total += sign + verify
+    print(f'auth_chain_cpu: {total:.1f} us', flush=True)
+    return total
+
+
+def _latencies(args: list[str]) -> np.ndarray:
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from tvc_bringup.ament import share_directory
+    from tvc_bringup.graph import simulation_graph
+    from tvc_bringup.latency_probe_node import LatencyProbe
+    from tvc_bringup.launcher import Graph, parse_launch_arguments
+
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    opts = parse_launch_arguments(['mode:=realtime', 'duration:=0', *args])
+    graph = Graph(simulation_graph(opts, share_directory), opts.namespace, env=env, echo=lambda line: None)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN)
+    probe = LatencyProbe(namespace=opts.namespace, context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(probe)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    spinner.start()
+    graph.start()
+    try:
+        time.sleep(WARM_UP)
+        probe.sensor_arrival.clear()
+        probe.command_arrival.clear()
+        time.sleep(SECONDS)
+        lat = probe.latencies()
+    finally:
+        graph.shutdown()
+        stop.set()
+        spinner.join()
+        ex.shutdown()
+        probe.destroy_node()
+        ctx.try_shutdown()
+    return lat
+
+
+def main() -> None:
+    from tvc_runtime.authentication import create_keys
+    with tempfile.TemporaryDirectory() as tmp:
+        key_dir = os.path.join(tmp, 'keys')
+        create_keys(key_dir)
+        message_costs(key_dir)
+        runs = {'off': [], 'on': []}
+        for _ in range(ROUNDS):
+            runs['off'].append(_latencies(['auth:=off']))
+            runs['on'].append(_latencies(['auth:=on', f'key_dir:={key_dir}']))
+    p99 = {}
+    for k, parts in runs.items():
+        lat = np.concatenate(parts) * 1e3
+        if lat.size == 0:
+            print(f'auth_{k}_realtime_commands: 0 count', flush=True)
+            continue
+        p99[k] = np.percentile(lat, 99)
+        print(f'auth_{k}_realtime_latency_p50: {np.percentile(lat, 50):.3f} ms', flush=True)
+        print(f'auth_{k}_realtime_latency_p99: {p99[k]:.3f} ms', flush=True)
+        print(f'auth_{k}_realtime_commands: {lat.size} count', flush=True)
+    if len(p99) == 2:
+        print(f'auth_added_realtime_latency_p99: {p99["on"] - p99["off"]:.3f} ms', flush=True)
+
+
+if __name__ == '__main__':
+    main()
