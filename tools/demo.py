@@ -2,7 +2,9 @@
 
 Lock-step simulation (plant, complementary filter on the lower IMU, circle
 trajectory, P controller, stepper planner), recorded to an MCAP bag, then
-reported: figures and a summary table of tracking and estimation errors.
+reported: figures and a summary table of tracking and estimation errors.  The
+chain is authenticated (``auth:=on``) with keys made for the run in a
+temporary directory, removed when the graph ends.
 
 ``--live`` (``make demo LIVE=1``) also serves the run read-only to Foxglove:
 the live server (``tvc_viz live``, the node ``live:=true`` adds to a graph) is
@@ -16,6 +18,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -65,10 +68,14 @@ def main(argv=None) -> int:
     watch = ClockWatch(domain)          # progress from the plant's /clock
     bar = tqdm(total=DURATION, unit='sim s', mininterval=0.5,
                bar_format='{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}]')
+    from tvc_runtime.authentication import create_keys
+    keys = tempfile.TemporaryDirectory(prefix='tvc-demo-keys-')    # the authenticated chain, keys for this run
+    create_keys(os.path.join(keys.name, 'keys'))
     graph = subprocess.Popen(
         [sys.executable, '-m', 'tvc_bringup.launcher', 'sim', 'joint:=homokinetic', 'load:=load1',
          'trajectory:=circle', 'controller:=p', 'attitude_source:=estimator', 'mode:=lockstep',
-         f'duration:={DURATION}', 'record:=true', f'bag:={BAG}'],
+         f'duration:={DURATION}', 'record:=true', f'bag:={BAG}', 'auth:=on',
+         f'key_dir:={os.path.join(keys.name, "keys")}'],
         env=env, stdout=log, stderr=subprocess.STDOUT)
     try:
         while graph.poll() is None:
@@ -78,6 +85,7 @@ def main(argv=None) -> int:
     finally:
         bar.close()
         watch.close()
+        keys.cleanup()
     print(f'demo: graph finished in {time.monotonic() - t0:.1f} s wall (log: {OUT / "graph.log"})')
     if graph.returncode != 0:
         print(f'demo: the graph failed (exit {graph.returncode}); see {OUT / "graph.log"}', file=sys.stderr)

@@ -34,7 +34,6 @@ from tvc_interfaces.msg import Attitude, GroundTruth, ValveCommand, ValveDemand
 from tvc_model.params import load_platform
 from tvc_runtime.authentication import SENDERS, Rejection, key_path
 from tvc_runtime.message_auth import MessageSigner
-from tvc_runtime.stamps import from_ns
 from tvc_testing.fixtures import ros_env, spin_for, spin_until
 
 from tvc_bringup import keys
@@ -156,7 +155,7 @@ def test_a_strangers_activation_and_commands_do_not_move_a_valve(bridge_rig, key
     _transition(executor, stranger, Transition.TRANSITION_CONFIGURE)
     _transition(executor, stranger, Transition.TRANSITION_ACTIVATE)
     assert spin_until(executor, lambda: len(samples) >= 3, timeout=WALL)
-    n0, sent = len(emu.received), 0
+    sent = 0
     deadline = time.monotonic() + 1.5
     while time.monotonic() < deadline:                           # every sample answered, four ways
         stamp = samples[-1]
