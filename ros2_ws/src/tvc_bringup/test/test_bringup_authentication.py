@@ -171,8 +171,8 @@ def test_a_strangers_activation_and_commands_do_not_move_a_valve(bridge_rig, key
         spin_for(executor, PLATFORM.daq.period)
     # (a reliable depth-10 queue may drop some of this burst on a loaded machine: count what came)
     spin_for(executor, 0.5)
-    received = bridge.counters['commands_received']
-    assert received >= sent // 2 and bridge._auth.rejected == received
+    received = bridge._auth.rejected
+    assert received >= sent // 2 and bridge.counters['commands_received'] == 0
     frames = [f for _, f in emu.received]          # since the port opened: the bridge's null only
     assert frames and all(f.null for f in frames), 'a stranger\'s command reached the DAQ'
     assert bridge.counters['commands_forwarded'] == 0 and bridge._auth.core.accepted == 0

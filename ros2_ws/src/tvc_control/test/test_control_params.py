@@ -20,7 +20,7 @@ CASES = [(ControllerNode, controller_spec(PLATFORM)), (TrajectoryNode, trajector
 
 @pytest.mark.parametrize('node_class, spec', CASES, ids=lambda c: getattr(c, 'node', None))
 def test_every_parameter_is_documented_and_declared_as_specified(node_factory, node_class, spec):
-    assert spec_gaps(spec, free_text=['platform_file', 'auth.key_dir']) == []
+    assert spec_gaps(spec, free_text=[n for n in ('platform_file', 'auth.key_dir') if n in spec]) == []
     assert declared_gaps(node_factory(node_class), spec) == []
 
 

@@ -23,6 +23,10 @@ setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
 arriving.  Health on ``/diagnostics`` at about 1 Hz.
+
+With ``auth.key_dir`` set, only attitudes authenticated by ``auth.accept`` (the
+attitude source) are acted on, others count as not received, and every demand
+is signed (:mod:`tvc_runtime.message_auth`).
 """
 
 from __future__ import annotations

@@ -2,7 +2,9 @@
 
 The ROS shell of :class:`tvc_control.valve_planning.ValvePlanning` (what a
 command is, and how bad or repeated demands are answered, is documented
-there).  Counts on ``/diagnostics`` at about 1 Hz.
+there).  Counts on ``/diagnostics`` at about 1 Hz.  With ``auth.key_dir`` set,
+only the controller's authenticated demands are planned and every command is
+signed (:mod:`tvc_runtime.message_auth`).
 """
 
 from __future__ import annotations

@@ -44,6 +44,13 @@ raising), the bridge sends the null, reports ERROR and raises
 and launch's ``required``/respawn handling takes over (no zombie that no
 longer reads the port).
 
+With ``auth.key_dir`` set (the hardware graph's default), a command counts only
+when it carries the tag of the accepted sender (``auth.accept``, the planner)
+with a fresh counter (:mod:`tvc_runtime.authentication`): any other is dropped
+before anything else, counted by reason and reported in its own /diagnostics
+status; until the first authenticated command the valves rest at the null sent
+on opening, whoever activated the node.
+
 Every sample set passes :class:`~.plausibility.SensorPlausibility` before it
 is published: a channel in fault (encoder outside the joint range or moving
 faster than the platform can, spool beyond its stroke, pressure wire open or
@@ -162,7 +169,8 @@ class SerialBridgeNode(LifecycleNode):
             if lo > hi:
                 raise ValueError(f'reconnect_backoff_min {lo} > reconnect_backoff_max {hi}')
             self.clock = DaqClock(drift_ppm=self._param('clock_drift_ppm'))
-            self._auth = MessageVerifier(self, self._values, ValveCommand, 'valves/command')
+            if self._auth is None:   # kept across re-configurations: its last counter bars replays
+                self._auth = MessageVerifier(self, self._values, ValveCommand, 'valves/command')
         except (ParameterError, CalibrationError, ValueError) as exc:   # KeyFileError is a ValueError
             self.get_logger().error(f'bad parameters: {exc}')
             self.configure_error = str(exc)
@@ -313,9 +321,11 @@ class SerialBridgeNode(LifecycleNode):
                                       'periods: null sent by the bridge', throttle_duration_sec=1.0)
 
     def _on_command(self, cmd: ValveCommand) -> None:
-        self.counters['commands_received'] += 1
-        if not self._auth.accept(cmd):       # as if it never came: the valves stay at null, or the watchdog nulls
+        # a rejected one is as if it never came (the valves stay at null, or the watchdog nulls) and
+        # is left out of the drop rate, which a stranger's flood would otherwise dilute
+        if not self._auth.accept(cmd):
             return
+        self.counters['commands_received'] += 1
         if self._link is None or not self._link.connected:
             self.counters['commands_disconnected'] += 1
             return
