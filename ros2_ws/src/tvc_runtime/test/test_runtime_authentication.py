@@ -8,7 +8,7 @@ import pytest
 
 from geometry_msgs.msg import Vector3
 from std_msgs.msg import Header
-from tvc_interfaces.msg import SpoolProfile, ValveCommand
+from tvc_interfaces.msg import SpoolProfile, ValveCommand, ValveDemand
 
 from tvc_runtime.authentication import (KEY_BYTES, SENDERS, TAG_BYTES, KeyFileError, Rejection, Signer,
                                         Verifier, check_keys, compute_tag, create_keys, encode, key_path,
@@ -78,6 +78,13 @@ def test_the_canonical_encoding_is_every_field_but_auth_little_endian_without_pa
     assert encode(Vector3(x=1.0, y=2.0, z=3.0), skip=None) == struct.pack('<3d', 1.0, 2.0, 3.0)
     # what CDR would pad (a 2-byte string before an 8-byte integer) does not exist here
     assert len(encode(cmd)) == len(expected)
+    demand = ValveDemand(output=[1.5, -2.0], saturated=[True, False], status=3, reason='r')
+
+    def array(code, values):
+        return struct.pack(f'<I{len(values)}{code}', len(values), *values)
+
+    assert encode(demand) == struct.pack('<iII', 0, 0, 0) + array('d', [1.5, -2.0]) + array('d', [0.0, 0.0]) * 4 + \
+        array('?', [True, False]) + struct.pack('<BI', 3, 1) + b'r'
 
 
 def _signed(signer, body=BODY):

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import enum
 import hmac
+import operator
 import os
 import secrets
 import stat
@@ -114,6 +115,9 @@ _U32, _U64 = struct.Struct('<I'), struct.Struct('<Q')
 _CODES = {'boolean': '?', 'octet': 'B', 'char': 'B', 'byte': 'B', 'int8': 'b', 'uint8': 'B',
           'int16': 'h', 'uint16': 'H', 'int32': 'i', 'uint32': 'I', 'int64': 'q', 'uint64': 'Q',
           'float': 'f', 'double': 'd'}
+#: struct code -> the numpy dtype of the same little-endian bytes
+_DTYPES = {'?': '?', 'B': 'u1', 'b': 'i1', 'h': '<i2', 'H': '<u2', 'i': '<i4', 'I': '<u4', 'q': '<i8',
+           'Q': '<u8', 'f': '<f4', 'd': '<f8'}
 _PLANS: dict[type, list[tuple[str, str, str]]] = {}
 
 
@@ -135,29 +139,49 @@ def _plan(cls) -> list[tuple[str, str, str]]:
     return plan
 
 
-def _encode_into(out: list, msg, skip: str | None) -> None:
-    for name, kind, code in _plan(type(msg)):
-        if name == skip:
-            continue
-        v = getattr(msg, name)
-        if kind == 'number':
-            out.append(struct.pack('<' + code, v))
-        elif kind == 'numbers':
-            out.append(_U32.pack(len(v)) + struct.pack(f'<{len(v)}{code}', *v))
-        elif kind == 'string':
-            b = v.encode()
-            out.append(_U32.pack(len(b)) + b)
-        elif kind == 'strings':
-            out.append(_U32.pack(len(v)))
-            for s in v:
-                b = s.encode()
-                out.append(_U32.pack(len(b)) + b)
-        elif kind == 'message':
-            _encode_into(out, v, None)
-        else:
-            out.append(_U32.pack(len(v)))
-            for m in v:
-                _encode_into(out, m, None)
+_GROUP = 'group'
+_OPS: dict[tuple[type, str | None], list] = {}
+
+
+def _ops(msg, skip: str | None) -> list:
+    """The encoding of ``type(msg)`` as a list of operations (cached per type).
+
+    Nested messages are flattened into dotted paths, and consecutive numbers (across nested
+    messages) are packed by one ``struct.Struct``: the same bytes as a field-by-field walk,
+    several times faster (the tag is computed for every message of the chain).
+    """
+    key = (type(msg), skip)
+    ops = _OPS.get(key)
+    if ops is not None:
+        return ops
+    ops, paths, codes = [], [], []
+
+    def flush() -> None:
+        if paths:
+            get = operator.attrgetter(*paths)
+            ops.append((_GROUP, get if len(paths) > 1 else (lambda m, g=get: (g(m),)),
+                        struct.Struct('<' + ''.join(codes))))
+            paths.clear()
+            codes.clear()
+
+    def walk(m, prefix: str) -> None:
+        for name, kind, code in _plan(type(m)):
+            if not prefix and name == skip:
+                continue
+            path = prefix + name
+            if kind == 'number':
+                paths.append(path)
+                codes.append(code)
+            elif kind == 'message':
+                walk(getattr(m, name), path + '.')
+            else:
+                flush()
+                ops.append((kind, operator.attrgetter(path), code))
+
+    walk(msg, '')
+    flush()
+    _OPS[key] = ops
+    return ops
 
 
 def encode(msg, skip: str | None = 'auth') -> bytes:
@@ -168,8 +192,21 @@ def encode(msg, skip: str | None = 'auth') -> bytes:
     strings as UTF-8 and every string, sequence or array after its length (uint32), nested
     messages inline.  Two messages encode alike exactly when every field is equal.
     """
-    out: list = []
-    _encode_into(out, msg, skip)
+    out = []
+    for kind, get, x in _ops(msg, skip):
+        v = get(msg)
+        if kind is _GROUP:
+            out.append(x.pack(*v))
+        elif kind == 'string':
+            b = v.encode()
+            out.append(_U32.pack(len(b)) + b)
+        elif kind == 'numbers':      # fixed-size arrays are numpy arrays: their bytes at once
+            out.append(_U32.pack(len(v)) + (v.astype(_DTYPES[x], copy=False).tobytes() if hasattr(v, 'astype')
+                                            else struct.pack(f'<{len(v)}{x}', *v)))
+        elif kind == 'strings':
+            out.append(_U32.pack(len(v)) + b''.join(_U32.pack(len(b)) + b for b in (t.encode() for t in v)))
+        else:
+            out.append(_U32.pack(len(v)) + b''.join(encode(m, None) for m in v))
     return b''.join(out)
 
 
