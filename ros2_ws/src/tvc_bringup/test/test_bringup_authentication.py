@@ -293,9 +293,13 @@ def test_hardware_graph_rejects_strangers_spoofs_and_replays_and_leaks_no_key(
                 ('valves/command authentication', 'rejected.unsigned'),
                 ('valves/command authentication', 'rejected.replayed'),
                 ('attitude authentication', 'rejected.unsigned'),
-                ('attitude authentication', 'rejected.replayed')))
+                ('attitude authentication', 'rejected.replayed'),
+                ('valves/command authentication', 'accepted'),      # the genuine chain goes on
+                ('attitude authentication', 'accepted'),
+                ('valves/demand authentication', 'accepted')))
 
         assert spin_until(executor, counted, timeout=WALL), [s for s in diag if 'authentication' in s.name][-3:]
+        assert _ints(diag, 'valves/demand authentication', 'rejected') == 0   # nobody spoofed demands
         frames = [f for _, f in list(emu.received)[n0:]]
         assert len(frames) >= 25 and all(f.null for f in frames), 'a valve left the null the chain holds'
         assert all(p.poll() is None for p in graph.procs.values())
