@@ -11,7 +11,7 @@ Figures (``NAME: VALUE UNIT``):
   sensor-to-command latency of the real-time simulation graph (plant, estimator,
   trajectory, controller, planner as processes; :class:`LatencyProbe`), with
   authentication off and on (keys made in a temporary directory), alternated
-  ROUNDS times within this one run so that both see the same machine load;
+  ROUNDS times within this one run (each first in turn) so that both see the same machine load;
   ``auth_added_realtime_latency_p99``: on minus off (the goal: at most 0.1 ms;
   on a loaded machine the wall-clock difference is noise around the CPU cost above).
 """
@@ -119,9 +119,10 @@ def main() -> None:
         create_keys(key_dir)
         message_costs(key_dir)
         runs = {'off': [], 'on': []}
-        for _ in range(ROUNDS):
-            runs['off'].append(_latencies(['auth:=off']))
-            runs['on'].append(_latencies(['auth:=on', f'key_dir:={key_dir}']))
+        args = {'off': ['auth:=off'], 'on': ['auth:=on', f'key_dir:={key_dir}']}
+        for i in range(ROUNDS):                     # off first, then on first: no order effect
+            for k in (('off', 'on') if i % 2 == 0 else ('on', 'off')):
+                runs[k].append(_latencies(args[k]))
     p99 = {}
     for k, parts in runs.items():
         lat = np.concatenate(parts) * 1e3
