@@ -32,6 +32,7 @@ setup(
             'replay = tvc_bringup.replay:main',
             'identify = tvc_bringup.identify:main',
             'policy = tvc_bringup.access_policy:main',
+            'keys = tvc_bringup.keys:main',
         ],
     },
 )

@@ -2,7 +2,9 @@
 
 The ROS shell of :class:`tvc_control.valve_planning.ValvePlanning` (what a
 command is, and how bad or repeated demands are answered, is documented
-there).  Counts on ``/diagnostics`` at about 1 Hz.
+there).  Counts on ``/diagnostics`` at about 1 Hz.  With ``auth.key_dir`` set,
+only the controller's authenticated demands are planned and every command is
+signed (:mod:`tvc_runtime.message_auth`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from tvc_interfaces.msg import ValveCommand, ValveDemand
+from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.runner import run
 
@@ -42,6 +45,8 @@ class PlannerNode(Node):
         platform, p = declare_platform_spec(self, planner_spec)
         self._valve = platform.valve
         self._period = p['period']
+        self._auth = MessageVerifier(self, p, ValveDemand, 'valves/demand')   # KeyFileError: exit 2
+        self._signer = MessageSigner(p, ValveCommand)
         self.core = ValvePlanning(self._valve, self._period, self.get_logger())
         self.counts = self.core.counts
         self._reported = dict(self.counts)
@@ -53,8 +58,11 @@ class PlannerNode(Node):
                                f'{math.degrees(self._valve.step_angle):g} deg steps')
 
     def _on_demand(self, msg: ValveDemand) -> None:
+        if not self._auth.accept(msg):       # as if it never came: the plant's and the bridge's watchdogs null
+            return
         cmd = self.core.on_demand(msg)
         if cmd is not None:
+            self._signer.sign(cmd)
             self._pub.publish(cmd)
 
     def _publish_diagnostics(self) -> None:
@@ -70,7 +78,7 @@ class PlannerNode(Node):
             [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [status]
+        arr.status = [status] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import PLATFORM_FILE, Platform
+from tvc_runtime.authentication import auth_params
 
 
 def planner_spec(platform: Platform) -> ParamSpec:
@@ -19,4 +20,5 @@ def planner_spec(platform: Platform) -> ParamSpec:
         Param('period', platform.daq.period, 'control period; command.step = round(stamp / period) '
               '(default: 1 / platform daq.rate; it times every command: read-only at run time)', 's',
               lo=1e-4, hi=1.0, safety=True),
+        *auth_params(sender='planner', accept='controller'),   # signs valves/command, checks valves/demand
     ])

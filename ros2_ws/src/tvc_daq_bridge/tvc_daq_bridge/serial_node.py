@@ -44,6 +44,13 @@ raising), the bridge sends the null, reports ERROR and raises
 and launch's ``required``/respawn handling takes over (no zombie that no
 longer reads the port).
 
+With ``auth.key_dir`` set (the hardware graph's default), a command counts only
+when it carries the tag of the accepted sender (``auth.accept``, the planner)
+with a fresh counter (:mod:`tvc_runtime.authentication`): any other is dropped
+before anything else, counted by reason and reported in its own /diagnostics
+status; until the first authenticated command the valves rest at the null sent
+on opening, whoever activated the node.
+
 Every sample set passes :class:`~.plausibility.SensorPlausibility` before it
 is published: a channel in fault (encoder outside the joint range or moving
 faster than the platform can, spool beyond its stroke, pressure wire open or
@@ -71,6 +78,7 @@ from tvc_model.param_spec import ParamSpecError
 from tvc_model.params import ParameterError, load_platform
 from tvc_model.sensor_scaling import SensorScaling
 from tvc_runtime import hardware_messages as hw
+from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import from_ns, header_ns
@@ -122,6 +130,7 @@ class SerialBridgeNode(LifecycleNode):
         self._pubs: dict = {}
         self._sub = None
         self._diag_pub = None
+        self._auth: MessageVerifier | None = None
         self._lock = threading.Lock()          # guards the stamp memory and the counters below
         self._stamps: collections.OrderedDict[int, tuple[int, int]] = collections.OrderedDict()
         self.latencies_ns: collections.deque = collections.deque(maxlen=LATENCY_MEMORY)
@@ -160,7 +169,9 @@ class SerialBridgeNode(LifecycleNode):
             if lo > hi:
                 raise ValueError(f'reconnect_backoff_min {lo} > reconnect_backoff_max {hi}')
             self.clock = DaqClock(drift_ppm=self._param('clock_drift_ppm'))
-        except (ParameterError, CalibrationError, ValueError) as exc:
+            if self._auth is None:   # kept across re-configurations: its last counter bars replays
+                self._auth = MessageVerifier(self, self._values, ValveCommand, 'valves/command')
+        except (ParameterError, CalibrationError, ValueError) as exc:   # KeyFileError is a ValueError
             self.get_logger().error(f'bad parameters: {exc}')
             self.configure_error = str(exc)
             return TransitionCallbackReturn.FAILURE
@@ -310,6 +321,10 @@ class SerialBridgeNode(LifecycleNode):
                                       'periods: null sent by the bridge', throttle_duration_sec=1.0)
 
     def _on_command(self, cmd: ValveCommand) -> None:
+        # a rejected one is as if it never came (the valves stay at null, or the watchdog nulls) and
+        # is left out of the drop rate, which a stranger's flood would otherwise dilute
+        if not self._auth.accept(cmd):
+            return
         self.counters['commands_received'] += 1
         if self._link is None or not self._link.connected:
             self.counters['commands_disconnected'] += 1
@@ -392,7 +407,7 @@ class SerialBridgeNode(LifecycleNode):
     def _publish_diagnostics(self) -> None:
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [self.diagnostics()]
+        arr.status = [self.diagnostics()] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
 
 
