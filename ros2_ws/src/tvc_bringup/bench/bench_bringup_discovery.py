@@ -2,8 +2,8 @@
 
 With ``discovery:=localhost`` every process of the hardware graph runs on
 ``security/fastdds_localhost.xml`` (UDPv4 bound to the loopback, no shared
-memory; README "Discovery").  The hop of ``bench_bringup_hop`` (probe and echo
-process, reliable ``sensor_msgs/Imu``) is measured on Fast DDS's default
+memory; README "Discovery").  The hop between processes of ``hop_floor`` (probe and
+echo process, reliable ``sensor_msgs/Imu``) is measured on Fast DDS's default
 transports and on that profile, alternating twice in one run so that the
 machine's load drifts alike over both: ``rclpy_hop_default_*`` and
 ``rclpy_hop_localhost_profile_*`` (p50 and p99 of each round).
@@ -13,7 +13,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import bench_bringup_hop as hop  # noqa: E402
+import hop_floor  # noqa: E402
+import numpy as np  # noqa: E402
 
 from tvc_bringup.ament import share_directory  # noqa: E402
 from tvc_bringup.graph import LOCALHOST_PROFILE  # noqa: E402
@@ -30,7 +31,9 @@ def main() -> None:
                 os.environ.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
             else:
                 os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = value   # read when the participant is made
-            hop.measure(f'{prefix}_round{k + 1}', DOMAIN + k)
+            hop = hop_floor.between_processes(DOMAIN + 2 * k + (value is not None), None)
+            print(f'{prefix}_round{k + 1}_latency_p50: {np.percentile(hop, 50) * 1e3:.3f} ms')
+            print(f'{prefix}_round{k + 1}_latency_p99: {np.percentile(hop, 99) * 1e3:.3f} ms')
 
 
 if __name__ == '__main__':

@@ -18,6 +18,7 @@ import pytest
 
 from tvc_bringup.access_policy import (DIAGNOSTICS, DISCOVERING, LIFECYCLE_SERVICES, NODE_SERVICES,
                                        TOPIC_CONTRACT, graph_variants, policy_xml, profiles)
+from tvc_runtime.authentication import create_keys
 from tvc_testing.fixtures import spin_until
 
 POLICY = Path(__file__).resolve().parents[1] / 'security' / 'policy.xml'
@@ -112,8 +113,10 @@ def _distinct_nodes():
     return list(seen.values())
 
 
-def test_every_node_creates_exactly_the_topics_its_profile_allows(node_factory, executor):
+def test_every_node_creates_exactly_the_topics_its_profile_allows(node_factory, executor, tmp_path):
     allowed = profiles(NS)
+    keys = tmp_path / 'keys'
+    create_keys(keys)                 # the hardware graph's nodes authenticate by default
     probe = node_factory('policy_probe')
     created: dict[str, tuple[set, set]] = {}
     for spec in _distinct_nodes():
@@ -121,6 +124,8 @@ def test_every_node_creates_exactly_the_topics_its_profile_allows(node_factory, 
         ros_args = args[args.index('--ros-args'):]
         if spec.package == 'tvc_daq_bridge':
             ros_args += ['-p', 'port:=/nonexistent/tvc_daq', '-p', 'autostart:=false']
+        if spec.parameters.get('auth.key_dir'):
+            ros_args += ['-p', f'auth.key_dir:={keys}']
         node = node_factory(_node_class(spec.package, spec.executable), cli_args=ros_args,
                             use_global_arguments=False)
         if spec.package == 'tvc_daq_bridge':
