@@ -56,7 +56,8 @@ def test_definition_of_project_type_has_every_dependency_once():
     d = message_definition('tvc_interfaces/msg/GroundTruth')
     parts = split_definition(d.text)
     assert set(parts) == {'', 'std_msgs/Header', 'builtin_interfaces/Time', 'tvc_interfaces/Attitude',
-                          'geometry_msgs/Quaternion', 'geometry_msgs/Vector3', 'geometry_msgs/Point'}
+                          'geometry_msgs/Quaternion', 'geometry_msgs/Vector3', 'geometry_msgs/Point',
+                          'tvc_interfaces/Auth'}
     assert 'float64 base_moment_z' in parts['']
     assert type_hash('tvc_interfaces/msg/GroundTruth').startswith('RIHS01_')
 

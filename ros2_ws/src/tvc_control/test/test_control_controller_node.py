@@ -392,7 +392,7 @@ def test_node_demand_is_the_core_laws_and_nulls_on_a_stale_setpoint(node_factory
 
 
 def test_a_setpoint_jump_is_rate_limited_and_counted_on_diagnostics(node_factory, executor):
-    """Issue 12, item 2: a jump to 10 deg is acted on at most at the platform's largest rod speed
+    """Issue 12, item 2: a jump to 15 deg is acted on at most at the platform's largest rod speed
     (tvc_model.motion_limits.max_rod_speed) per period, and each limited demand is counted with its reason."""
     from tvc_model.motion_limits import max_rod_speed
     bound = max_rod_speed(PLATFORM) * PERIOD
@@ -402,7 +402,7 @@ def test_a_setpoint_jump_is_rate_limited_and_counted_on_diagnostics(node_factory
     for k in range(4):
         t = 5.0 + k * PERIOD
         rig.tick(t)
-        rig.send_setpoint(t, 10.0 * DEG, 0.0)
+        rig.send_setpoint(t, 15.0 * DEG, 0.0)      # > 4 bounds of length away
         d = rig.send_attitude(t, 0.0, 0.0)
         assert d.status == ValveDemand.STATUS_OK, d.reason
         desired.append(np.array(d.length_desired))
