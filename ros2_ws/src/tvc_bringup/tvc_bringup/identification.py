@@ -21,7 +21,7 @@ attitude a homokinetic rig records).  ``scipy.optimize.least_squares`` fits
 
 as log-multipliers of the nominal values (positive by construction, equally
 scaled); on the gimbal, the encoders' zero offsets
-(``sensors.encoder.zero_offset``, read back onto the simulated angles), in
+(``sensors.encoder.zero_offset``, taken off the recorded readings as the encoders node does), in
 encoder counts; and each record's initial attitude (nuisance parameters,
 started from the first encoder reading less the offset, or on the homokinetic
 joint from the first lower-accelerometer sample: a quantized or biased
@@ -83,6 +83,7 @@ from tvc_bags.reader import BagReader
 from tvc_model.hydraulics import ValveHydraulics
 from tvc_model.params import Platform
 from tvc_model.rotations import rotation_vector_from_theta_phi, theta_phi_from_axis
+from tvc_model.sensor_calibration import SensorCalibration
 from tvc_model.sensor_scaling import SensorScaling
 from tvc_model.stepper import SpoolMotion
 from tvc_runtime.hardware_messages import TOPICS as HARDWARE_TOPICS
@@ -178,16 +179,17 @@ class Record:
         dt = self.t[j + 1] - self.t[j]
         return tuple(SpoolMotion.at_rest(float(m.state(dt)[0])) for m in self.commands[j])
 
-    def initial_attitude(self, encoder_offset) -> np.ndarray:
+    def initial_attitude(self, platform: Platform) -> np.ndarray:
         """Joint coordinates at the first frame as the sensors read them at rest, rad.
 
-        Gimbaled: the first encoder reading less ``encoder_offset`` (rad, shape (2,)).
+        Gimbaled: the first encoder reading less ``platform``'s encoder zero offsets
+        (:meth:`~tvc_model.sensor_calibration.SensorCalibration.encoder_angles`, as the encoders node).
         Homokinetic: the rotation vector (u, v) of the first lower-IMU sample: at rest
         the accelerometer reads ``-g`` in S, ``f = F_T_S^T (0, 0, g)``; for the joint's
         tilt without spin the table axis in F is then ``(-f_x, -f_y, f_z) / |f|``.
         """
         if self.angles is not None:
-            return self.angles[0] - np.asarray(encoder_offset, dtype=float)
+            return SensorCalibration.of(platform).encoder_angles(self.angles[0])
         f = self.imu[0, 0:3]
         axis = np.array([-f[0], -f[1], f[2]]) / np.linalg.norm(f)
         return np.asarray(rotation_vector_from_theta_phi(*theta_phi_from_axis(axis)), dtype=float)[:2]
@@ -331,10 +333,10 @@ def replay(platform: Platform, record: Record, load: str, fluid: str = 'incompre
     """Drive the plant with the record's commands from its first frame at rest.
 
     ``initial`` is the joint coordinates at the first frame (rad); by default
-    :meth:`Record.initial_attitude` with ``sensors.encoder.zero_offset``.
+    :meth:`Record.initial_attitude` on ``platform``.
     """
     if initial is None:
-        initial = record.initial_attitude(platform.sensors.encoder.zero_offset)
+        initial = record.initial_attitude(platform)
     plant = PlantModel(platform, record.joint, load, fluid, supply=supply)
     plant.reset(q=np.asarray(initial, dtype=float), qd=np.zeros(2))
     sensors = _imu_model(platform, record.joint) if record.imu is not None else None
@@ -433,9 +435,8 @@ class _Problem:
         # INITIAL_TILT_SCALE (a nuisance: the first reading is a quantized or biased one)
         self.scale = np.array([1.0 if n in PARAMETERS else res for n in self.names]
                               + [INITIAL_TILT_SCALE] * (2 * len(records)))
-        offset = platform.sensors.encoder.zero_offset
         self.x0 = np.concatenate([[self.nominal[n] / res if n in ENCODER_OFFSETS else 0.0 for n in self.names],
-                                  *[r.initial_attitude(offset) / INITIAL_TILT_SCALE for r in records]])
+                                  *[r.initial_attitude(platform) / INITIAL_TILT_SCALE for r in records]])
         self.evaluations = 0
         self.has_imu = any(r.imu is not None for r in records)
         self.biases = (np.zeros(5), np.zeros(12))
@@ -460,8 +461,8 @@ class _Problem:
     def parts(self, x):
         """Residuals (reading - model) per kind, biases removed: angles, pressures, IMU."""
         p, sims = self.simulate(x)
-        off = np.asarray(p.sensors.encoder.zero_offset)
-        da = np.concatenate([(r.angles - s.angles - off).ravel() for r, s in zip(self.records, sims)
+        enc = SensorCalibration.of(p)            # the readings less the offsets, as the encoders node
+        da = np.concatenate([(enc.encoder_angles(r.angles) - s.angles).ravel() for r, s in zip(self.records, sims)
                              if r.angles is not None] or [np.zeros(0)])
         dp = np.concatenate([r.pressures - s.pressures for r, s in zip(self.records, sims)])
         p_off = dp.mean(axis=0)                  # transducer offsets: closed form

@@ -1,7 +1,9 @@
 """The lock-step graph's control loop without DDS: encoders, controller, stepper planner, plant.
 
-At t_k the encoders (gimbal angles quantized to the encoder resolution, as
-built: 500 PPR in quadrature) give the attitude, the controller computes the
+At t_k the encoders (gimbal angles plus the rig's zero offsets, quantized to
+the encoder resolution, as built: 500 PPR in quadrature; the offsets the
+controller's platform knows taken off again, as the encoders node does) give
+the attitude, the controller computes the
 demand from the setpoint of t_k, the stepper planner turns it into the spool
 motion over [t_k, t_k + T] and the plant (:class:`tvc_sim.plant_model.PlantModel`)
 integrates that period, as the graph does in lock-step (README: lock-step).
@@ -20,6 +22,7 @@ from tvc_control.actuator_targets import ActuatorTargets
 from tvc_control.controllers import make_controller
 from tvc_control.trajectories import Trajectory, TrajectorySpec
 from tvc_model.params import Platform
+from tvc_model.sensor_calibration import SensorCalibration
 from tvc_model.stepper import StepperPlanner
 from tvc_sim.plant_model import PlantModel
 
@@ -76,11 +79,13 @@ def closed_loop(platform: Platform, spec: TrajectorySpec, end: float, *, joint: 
         Encoder counts as built (0.18 deg); False closes the loop on the true angles.
     model_platform : Platform, optional
         The parameters the controller's models (valve inverse, dynamics) are
-        built from; default ``platform``.  A perturbed ``platform`` with the
-        nominal ``model_platform`` is a plant the controller does not know exactly.
+        built from and whose encoder zero offsets are taken off the readings;
+        default ``platform``.  A perturbed ``platform`` with the nominal
+        ``model_platform`` is a plant the controller does not know exactly.
     encoder_offset : (float, float)
-        Zero of each encoder relative to the true angle, rad (added before the
-        quantization: the index alignment of a real encoder).
+        Zero of each encoder relative to the true angle, rad, on top of
+        ``platform.sensors.encoder.zero_offset`` and unknown to the controller
+        (added before the quantization: the index alignment of a real encoder).
     **controller_options
         Gains (``kp``, ``ki``...) and ``output_limit`` (default the full stroke) for :func:`make_controller`.
     """
@@ -92,12 +97,14 @@ def closed_loop(platform: Platform, spec: TrajectorySpec, end: float, *, joint: 
     trajectory = Trajectory(spec, platform.geometry.table_centre_height)
     planners = [StepperPlanner(platform.valve) for _ in range(2)]
     res = platform.sensors.encoder.resolution
+    rig, known = SensorCalibration.of(platform), SensorCalibration.of(model_platform or platform)
     rpu = platform.valve.rad_per_output_unit
     for k in range(int(round(end / period))):
         t = k * period
         s = plant.state
-        angles = (s.alpha + encoder_offset[0], s.beta + encoder_offset[1])
-        alpha, beta = ((round(a / res) * res for a in angles) if quantize else angles)   # encoder counts
+        angles = rig.encoder_reading((s.alpha + encoder_offset[0], s.beta + encoder_offset[1])).tolist()
+        reading = [round(a / res) * res for a in angles] if quantize else angles   # encoder counts
+        alpha, beta = known.encoder_angles(reading).tolist()
         sp = trajectory(t)
         desired = targets.desired(sp.theta, sp.phi, sp.theta_rate, sp.phi_rate)
         actual = targets.actual_lengths(targets.measured_q(s.theta, s.phi, alpha, beta))

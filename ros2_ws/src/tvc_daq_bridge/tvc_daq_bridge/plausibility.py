@@ -10,8 +10,10 @@ implausible value reaches the topics as valid.
 
 Limits (all derived from ``platform.yaml``, margins stated here):
 
-* gimbal encoders (alpha, beta): ``|q| <= q_max + JOINT_MARGIN``, where
-  ``q_max`` is the largest gimbal angle inside the actuators' stroke
+* gimbal encoders (alpha, beta): ``|q| <= q_max + JOINT_MARGIN``, ``q`` being
+  the reading less the platform's ``sensors.encoder.zero_offset``
+  (:class:`tvc_model.sensor_calibration.SensorCalibration`: the joint's angle) and
+  ``q_max`` the largest gimbal angle inside the actuators' stroke
   (:func:`joint_range`); and a change between two frames of at most
   ``RATE_MARGIN * qdot_max * dt`` plus two counts, ``qdot_max`` being the
   joint rate of the fastest rod (:func:`max_rod_speed`: full valve stroke at
@@ -37,6 +39,7 @@ import numpy as np
 from tvc_model.hydraulics import ValveHydraulics
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import Platform
+from tvc_model.sensor_calibration import SensorCalibration
 from tvc_model.sensor_scaling import ADC_CHANNELS, SensorScaling
 
 from .calibration import Measurement
@@ -117,7 +120,7 @@ class SensorPlausibility:
     Parameters
     ----------
     platform : Platform
-        Figures of the limits (module docstring).
+        Figures of the limits and the encoders' zero offsets (module docstring).
 
     Attributes
     ----------
@@ -138,6 +141,7 @@ class SensorPlausibility:
         self.scaling = sc = SensorScaling(platform)
         self.joint_limit = joint_range(kin) + JOINT_MARGIN
         self.joint_rate = RATE_MARGIN * max_joint_rate(platform, kin)
+        self.calibration = SensorCalibration.of(platform)
         self.spool_limit = platform.valve.stroke + SPOOL_MARGIN
         self.period = platform.daq.period
         self.recovery_frames = max(1, math.ceil(RECOVERY_TIME * platform.daq.rate))
@@ -182,7 +186,7 @@ class SensorPlausibility:
         out = {}
         s = f.status
         if s & STATUS_GIMBAL_ENCODERS and m.gimbal is not None:
-            out.update(self._gimbal(f, np.asarray(m.gimbal, dtype=float)))
+            out.update(self._gimbal(f, self.calibration.encoder_angles(m.gimbal)))
         if s & STATUS_SPOOL_ENCODERS:
             for k, ch in enumerate(SPOOL):
                 if not abs(m.spool_angle[k]) <= self.spool_limit:

@@ -12,5 +12,5 @@ from tvc_testing.params import declared_gaps, spec_gaps
     (EstimatorNode, ESTIMATOR_SPEC, ['weight', 'gap_periods']), (EncoderNode, ENCODERS_SPEC, [])],
     ids=['estimator', 'encoders'])
 def test_every_parameter_is_documented_and_declared_as_specified(node_factory, node_class, spec, unitless):
-    assert spec_gaps(spec, free_text=['fixed_frame'], unitless=unitless) == []
+    assert spec_gaps(spec, free_text=['fixed_frame', 'platform_file'], unitless=unitless) == []
     assert declared_gaps(node_factory(node_class), spec) == []

@@ -1,9 +1,11 @@
 """Attitude of the gimbaled table from its two crosshead encoders (sec. 5.2).
 
-The encoders give (alpha, beta) directly (zero at the vertical); the attitude
-is ``gimbal_matrix(alpha, beta)`` (eq. 3.1-3.2) and the body angular velocity
-``S w = J_w(q) q_dot`` (eq. 3.5) with ``q_dot`` the finite difference of
-successive samples over their stamps.
+The encoders give (alpha, beta) directly (zero at the vertical, less the
+platform's ``sensors.encoder.zero_offset``:
+:meth:`tvc_model.sensor_calibration.SensorCalibration.encoder_angles`); the
+attitude is ``gimbal_matrix(alpha, beta)`` (eq. 3.1-3.2) and the body angular
+velocity ``S w = J_w(q) q_dot`` (eq. 3.5) with ``q_dot`` the finite difference
+of successive samples over their stamps.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from tvc_interfaces.msg import Attitude
 from tvc_model.kinematics import GimbalJoint
+from tvc_model.params import Platform
+from tvc_model.sensor_calibration import SensorCalibration
 from tvc_runtime.repeats import LastAnswer
 
 from .estimator import Estimate, make_estimate
@@ -32,9 +36,16 @@ class EncoderCounters:
 
 
 class EncoderAttitude:
-    """Encoder samples in, attitude out."""
+    """Encoder samples in, attitude out.
 
-    def __init__(self):
+    Parameters
+    ----------
+    platform : Platform
+        Gives the encoders' zero offsets (``sensors.encoder.zero_offset``), taken off every sample.
+    """
+
+    def __init__(self, platform: Platform):
+        self.calibration = SensorCalibration.of(platform)
         self.joint = GimbalJoint()
         self.counters = EncoderCounters()
         self._last: tuple[float, np.ndarray] | None = None     # stamp and angles of the last sample
@@ -54,7 +65,7 @@ class EncoderAttitude:
         if previous is not None:
             self.counters.repeated += 1
             return previous
-        q = np.array([alpha, beta], dtype=float)
+        q = self.calibration.encoder_angles((alpha, beta))
         omega = np.zeros(3)
         if self._last is not None:
             t0, q0 = self._last

@@ -5,6 +5,8 @@ Subscribes ``gimbal/joint_states`` (sensor_msgs/JointState with
 ``attitude`` (reliable, depth 10) stamped with the input's stamp, so the
 controller takes the encoders or the estimator by remapping one topic.
 Angular velocity: finite difference over the stamps (:mod:`.encoder_attitude`).
+The encoders' zero offsets of ``platform_file`` (``sensors.encoder.zero_offset``,
+e.g. an overlay from ``tvc_bringup identify``) are taken off every sample.
 An encoder marked invalid (NaN, the DAQ bridge's faulted channel) gives an
 attitude with NaN angles and ``STATUS_DEGRADED``, on which the controller
 demands null.
@@ -21,6 +23,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from tvc_interfaces.msg import Attitude
+from tvc_model.params import load_platform
 from tvc_runtime.hardware_messages import JOINT_NAMES
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.runner import run
@@ -39,7 +42,7 @@ class EncoderNode(Node):
         p = declare_spec(self, ENCODERS_SPEC)   # joint: gimbaled only (the homokinetic platform needs
                                                  # `tvc_estimation complementary`)
         self.fixed_frame = p['fixed_frame']
-        self.core = EncoderAttitude()
+        self.core = EncoderAttitude(load_platform(p['platform_file']))   # ParameterError names the key
         self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, 'gimbal/joint_states', self._on_joints,

@@ -12,10 +12,13 @@ for every accepted sample:
 2. an accelerometer axis at the sensor's range (within 2 LSB of
    ``platform.sensors.imu.accel_range``) marks the sample saturated: its
    accelerometer is not used (STATUS_ACCEL_SATURATED | STATUS_ACCEL_REJECTED);
+   then the rig's constant biases (``platform.sensors.imu``, zero nominally,
+   an identified overlay's otherwise) are taken off the reading
+   (:meth:`tvc_model.sensor_calibration.SensorCalibration.imu_calibrated`);
 3. until a rest window has been accepted (:mod:`.calibration`) the estimate is
    flagged INITIALISING and DEGRADED (and MOVING_AT_START after a refused
-   window); on acceptance the biases are set and the filter restarts from the
-   calibrated accelerometer attitude (the vertical, for the joints);
+   window); on acceptance the run's remaining biases are set and the filter
+   restarts from the calibrated accelerometer attitude (the vertical, for the joints);
 4. the step dt is taken from the stamps; the nominal period is the median of
    the recent steps, so any sample rate works; a step longer than
    ``gap_periods`` nominal periods is bridged on the gyro alone
@@ -35,6 +38,7 @@ from tvc_interfaces.msg import Attitude
 from tvc_model.params import Platform
 from tvc_model.kinematics import DEFAULT_JOINT
 from tvc_model.rotations import gimbal_angles_from_axis, theta_phi_from_axis
+from tvc_model.sensor_calibration import SensorCalibration
 from tvc_runtime.repeats import LastAnswer
 
 from .calibration import CalibrationLimits, CalibrationResult, RestCalibrator
@@ -179,7 +183,8 @@ class AttitudeEstimator:
     Parameters
     ----------
     platform : Platform
-        Gives the IMU height, |g|, the DAQ period and the accelerometer range.
+        Gives the IMU height, |g|, the DAQ period, the accelerometer range and the IMU's
+        constant biases.
     config : EstimatorConfig
         Validated choices (``ValueError`` lists every error otherwise).
     """
@@ -190,6 +195,7 @@ class AttitudeEstimator:
             raise ValueError('; '.join(errors))
         self.platform = platform
         self.config = config
+        self.sensor_calibration = SensorCalibration.of(platform)
         geo = platform.geometry
         imu = platform.sensors.imu
         self.gravity = float(np.linalg.norm(geo.gravity))
@@ -285,7 +291,8 @@ class AttitudeEstimator:
         """Steps 2 to 5 of the module docstring for one accepted sample."""
         status = 0
 
-        saturated = bool(np.any(np.abs(accel) >= self.accel_limit))
+        saturated = bool(np.any(np.abs(accel) >= self.accel_limit))        # the raw codes' range
+        accel, gyro = self.sensor_calibration.imu_calibrated(self.config.imu, accel, gyro)
         if saturated:
             self.counters.accel_saturated += 1
             status |= Attitude.STATUS_ACCEL_SATURATED

@@ -5,7 +5,9 @@ accepted sample publishes ``attitude`` (tvc_interfaces/Attitude, reliable, depth
 10) and ``imu/data`` (sensor_msgs/Imu with the orientation filled, sensor-data
 QoS), both stamped with the input's stamp (lock-step contract); ``/diagnostics``
 every ``diagnostics_period`` with the rejection counters.  The math is in
-:mod:`tvc_estimation.estimator`.
+:mod:`tvc_estimation.estimator`; the IMU's constant biases of ``platform_file``
+(``sensors.imu``, e.g. an overlay from ``tvc_bringup identify``) are taken off
+every sample there.
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ class EstimatorNode(Node):
         super().__init__('estimator', **kwargs)
         p = declare_spec(self, ESTIMATOR_SPEC, self._on_set_parameters)
         config = estimator_config(p)
-        self.estimator = AttitudeEstimator(load_platform(), config)   # ValueError on bad choices
+        # ValueError on bad choices or a bad platform file
+        self.estimator = AttitudeEstimator(load_platform(p['platform_file']), config)
         self.fixed_frame = p['fixed_frame']
         self.source = (Attitude.SOURCE_COMPLEMENTARY if config.filter == 'complementary'
                        else Attitude.SOURCE_ESTIMATOR)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from tvc_model.kinematics import DEFAULT_JOINT, JOINTS
 from tvc_model.param_spec import Param, ParamSpec
+from tvc_model.params import PLATFORM_FILE
 
 from .calibration import CalibrationLimits
 from .estimator import IMUS, TUNABLE, EstimatorConfig
@@ -38,6 +39,7 @@ def _estimator_spec() -> ParamSpec:
         Param('imu', c.imu, 'subscribes imu/<imu>/data_raw and sets the IMU height (lower, 192 mm: '
               'the thesis\'s best; upper, 302 mm)', choices=IMUS),
         FIXED_FRAME,
+        PLATFORM_FILE,
         tune('weight', 'gyro weight w of eq. 5.10 at the 0.02 s DAQ period', '', 0.0, 1.0),
         tune('mahony_kp', 'mahony tilt-correction gain (time constant 1 s, like w = 0.98 at 50 Hz)',
              '1/s', 0.0, 100.0),
@@ -74,6 +76,7 @@ ENCODERS_SPEC = ParamSpec('encoders', [
     Param('joint', 'gimbaled', 'must be gimbaled: only the gimbaled platform has encoders (sec. 5.2)',
           choices=('gimbaled',)),
     FIXED_FRAME,
+    PLATFORM_FILE,
     DIAGNOSTICS_PERIOD,
 ])
 

@@ -11,8 +11,10 @@
   is called once per DAQ frame, in order), plus
 
   - a constant bias per axis: the rig's calibration ``sensors.imu.accel_bias`` /
-    ``gyro_bias`` (zero nominally; an identified overlay carries them) plus a
-    per-run ``N(0, bias_sigma)`` drawn at construction;
+    ``gyro_bias`` (zero nominally; an identified overlay carries them; added by
+    :class:`tvc_model.sensor_calibration.SensorCalibration`, whose inverse the
+    consumers apply) plus a per-run ``N(0, bias_sigma)`` drawn at construction
+    (unknown to the consumers: the estimator's rest window finds it);
   - white noise per sample, ``sigma = noise_density * sqrt(ENBW)`` with
     ``ENBW = noise_bandwidth_factor * bandwidth`` (see :class:`tvc_model.params.Imu`;
     pi/2 * 50 Hz, the first-order-filter value; the 3 ms filter time constant is
@@ -22,7 +24,8 @@
     (:mod:`tvc_model.sensor_scaling`).
 
 * Gimbal encoders: alpha and beta plus the encoders' zero offsets
-  ``sensors.encoder.zero_offset`` quantized to 0.18 deg counts (no noise: an
+  ``sensors.encoder.zero_offset`` (:class:`~tvc_model.sensor_calibration.SensorCalibration`)
+  quantized to 0.18 deg counts (no noise: an
   optical incremental encoder does not miss counts at these speeds).
 * Pressure transducers (chambers A and B of both actuators, supply) through the
   10-bit ADC; the 0.3 psi quantization dominates their noise, so none is added.
@@ -41,12 +44,10 @@ import numpy as np
 
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import Platform
+from tvc_model.sensor_calibration import IMU_NAMES, SensorCalibration
 from tvc_model.sensor_scaling import SensorScaling
 
 from .imu_filter import FrameLowPass
-
-#: IMU names, in the order of :attr:`SensorModel.heights`.
-IMU_NAMES = ('lower', 'upper')
 
 
 @dataclass(frozen=True)
@@ -123,10 +124,13 @@ class SensorModel:
     ----------
     scaling : SensorScaling
         The converters.
+    calibration : SensorCalibration
+        The rig's constant biases (``platform.sensors``), added to the readings.
     heights : ndarray, shape (2,)
-        Heights of the lower and upper IMU above O, m.
+        Heights of the lower and upper IMU above O, m (rows in :data:`IMU_NAMES` order).
     accel_bias, gyro_bias : ndarray, shape (2, 3)
-        This run's constant IMU biases (row per IMU), m/s^2 and rad/s.
+        This run's constant IMU biases (row per IMU: the rig's plus this run's draw),
+        m/s^2 and rad/s.
     encoder_offset : ndarray, shape (2,)
         Encoder reading minus the true (alpha, beta), rad.
     """
@@ -134,17 +138,18 @@ class SensorModel:
     def __init__(self, platform: Platform, seed: int, joint: str, dlpf: bool = True):
         self.kinematics = PlatformKinematics(platform, joint)
         self.scaling = SensorScaling(platform)
+        self.calibration = SensorCalibration.of(platform)
         s = platform.sensors
         self._imu = s.imu
         self._load_cell_noise = s.load_cell.noise
         g = platform.geometry
         self.heights = np.array([g.imu_lower_height, g.imu_upper_height])
         self._rng = np.random.default_rng(seed)
-        self.accel_bias = (np.reshape(s.imu.accel_bias, (2, 3))
-                           + self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3)))
-        self.gyro_bias = (np.reshape(s.imu.gyro_bias, (2, 3))
-                          + self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3)))
-        self.encoder_offset = np.array(s.encoder.zero_offset, dtype=float)
+        self._accel_draw = self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3))
+        self._gyro_draw = self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3))
+        self.accel_bias = self.calibration.accel_bias + self._accel_draw
+        self.gyro_bias = self.calibration.gyro_bias + self._gyro_draw
+        self.encoder_offset = self.calibration.encoder_offset
         period, lead = platform.daq.period, s.imu.sample_lead
         self._filters = (None if not dlpf else (
             FrameLowPass(s.imu.dlpf_accel_bandwidth, s.imu.dlpf_accel_delay, period, lead, 6),
@@ -189,11 +194,12 @@ class SensorModel:
         imu = {}
         forces, rates = self.imu_signals(state)
         for i, name in enumerate(IMU_NAMES):
-            f = forces[i] + self.accel_bias[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
-            w = rates[i] + self.gyro_bias[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
+            f = forces[i] + self._accel_draw[i] + self._rng.normal(0.0, self._imu.accel_noise_sigma, 3)
+            w = rates[i] + self._gyro_draw[i] + self._rng.normal(0.0, self._imu.gyro_noise_sigma, 3)
+            f, w = self.calibration.imu_reading(name, f, w)
             ac, gc = sc.accel.to_counts(f), sc.gyro.to_counts(w)
             imu[name] = ImuReading(ac, gc, sc.accel.to_si(ac), sc.gyro.to_si(gc))
-        enc = sc.encoder.to_counts(np.array([state.alpha, state.beta], dtype=float) + self.encoder_offset)
+        enc = sc.encoder.to_counts(self.calibration.encoder_reading([state.alpha, state.beta]))
         adc = sc.pressures_to_adc(state.pressure_a, state.pressure_b, float(state.supply_pressure))
         pa, pb, ps = sc.adc_to_pressures(adc)
         force = np.asarray(state.forces, dtype=float) + self._rng.normal(

@@ -29,6 +29,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument('--filter', choices=FILTERS, help='estimator filter (default: the run\'s, else config)')
     p.add_argument('--joint', choices=JOINTS, help='platform joint (default: the run\'s, else inferred)')
     p.add_argument('--imu', choices=IMUS, help='estimator IMU (default: the run\'s, else config)')
+    p.add_argument('--platform', default=None,
+                   help='estimator: platform file or overlay (e.g. identify\'s platform_overlay.yaml) whose '
+                        'sensor calibrations are taken off the readings (default: the run\'s platform_file, '
+                        'else the packaged platform.yaml)')
     p.add_argument('--namespace', default=None, help='topics under this namespace (default: any)')
     p.add_argument('--attitude-topic', default=None,
                    help='relative topic of the recorded estimate (estimator; default attitude, or '
@@ -55,7 +59,7 @@ def main(args: list[str] | None = None) -> int:
     try:
         bag = Bag(a.bag, a.namespace)
         if a.what == 'estimator':
-            result = replay_estimator(bag, a.filter, a.joint, a.imu, a.attitude_topic)
+            result = replay_estimator(bag, a.filter, a.joint, a.imu, a.attitude_topic, platform_file=a.platform)
             text = format_estimator(result)
             write = write_estimator_outputs
         elif a.what == 'planner':

@@ -64,9 +64,12 @@ def _attitude_series(msgs: list[tuple[int, Any]], get=lambda m: m) -> Series4:
     return Series4(stamps, ang, status)
 
 
-def _encoder_series(msgs: list[tuple[int, Any]]) -> Series4:
-    """The encoders' (alpha, beta) through the encoder attitude (theta, phi of the gimbal, eq. 3.1-3.2)."""
-    enc = EncoderAttitude()
+def _encoder_series(msgs: list[tuple[int, Any]], platform: Platform) -> Series4:
+    """The encoders' (alpha, beta) through the encoder attitude (theta, phi of the gimbal, eq. 3.1-3.2).
+
+    ``platform`` gives the encoders' zero offsets, taken off as the encoders node does.
+    """
+    enc = EncoderAttitude(platform)
     stamps, ang = [], []
     for _, m in msgs:
         pos = dict(zip(m.name, m.position))
@@ -92,7 +95,8 @@ def angle_errors(est: np.ndarray, ref: np.ndarray) -> dict[str, dict[str, float]
 
 
 def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = None, imu: str | None = None,
-                     attitude_topic: str | None = None, platform: Platform | None = None) -> dict:
+                     attitude_topic: str | None = None, platform: Platform | None = None,
+                     platform_file: str | None = None) -> dict:
     """Replay the bag's IMU samples through the estimator core; compare with the bag.
 
     Parameters
@@ -105,7 +109,12 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         Relative topic of the recorded estimate; default: ``attitude`` when it came
         from a filter, else ``attitude/estimate`` (the shadow estimator) when present.
     platform : Platform, optional
-        Default :func:`tvc_model.params.load_platform`.
+        The platform the estimator and the encoder reference run on (its sensor
+        calibrations are taken off the recorded readings, as the nodes do);
+        default: :func:`tvc_model.params.load_platform` of ``platform_file``.
+    platform_file : str, optional
+        Platform file or overlay; default: the run's ``platform_file`` as the bag's
+        /parameter_events recorded it, else the packaged ``platform.yaml``.
 
     Returns
     -------
@@ -114,11 +123,12 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
     """
     defaults = ESTIMATOR_SPEC.defaults()
     recorded = bag.node_parameters('estimator')
-    values, origin = resolve_settings({'filter': filter, 'joint': joint, 'imu': imu}, recorded, defaults)
+    values, origin = resolve_settings({'filter': filter, 'joint': joint, 'imu': imu,
+                                       'platform_file': platform_file}, recorded, defaults)
     if 'joint' not in recorded and joint is None:
         values['joint'], origin['joint'] = infer_joint(bag), 'inferred from the bag topics'
-    platform = platform or load_platform()
     try:
+        platform = platform or load_platform(values['platform_file'])
         config = estimator_config(values)
         AttitudeEstimator(platform, config)
     except (ValueError, TypeError, KeyError) as exc:
@@ -133,7 +143,10 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         'what': 'estimator', 'bag': str(bag.path), 'imu_topic': imu_topic,
         'settings': {k: values[k] for k in ('filter', 'joint', 'imu')},
         'settings_origin': {k: origin[k] for k in ('filter', 'joint', 'imu')},
-        'differs_from_run': differences_from_run(values, recorded, ('filter', 'joint', 'imu', 'weight')),
+        'platform_file': {'file': values['platform_file'] or 'the packaged platform.yaml',
+                          'origin': origin['platform_file']},
+        'differs_from_run': differences_from_run(values, recorded,
+                                                 ('filter', 'joint', 'imu', 'weight', 'platform_file')),
         'samples': int(len(replay.stamps)), 'counters': vars(estimator.counters).copy(),
         'calibrated': bool(estimator.calibrated),
         'gyro_bias_rad_s': estimator.gyro_bias.tolist(), 'accel_bias_m_s2': estimator.accel_bias.tolist()}
@@ -199,7 +212,7 @@ def replay_estimator(bag: Bag, filter: str | None = None, joint: str | None = No
         refs['ground_truth'] = (gt, _attitude_series(bag.read(gt), get=lambda m: m.attitude))
     js = bag.find('gimbal/joint_states')
     if js is not None and bag.reader.topics[js].message_count:
-        refs['encoders'] = (js, _encoder_series(bag.read(js)))
+        refs['encoders'] = (js, _encoder_series(bag.read(js), platform))
     for name, (topic, ref) in refs.items():
         i, j = ref.at(replay.stamps)
         rows[name] = (ref, i, j)

@@ -135,7 +135,9 @@ def format_estimator(r: dict) -> str:
     s = r['settings']
     lines = [f'estimator replay of {r["bag"]}: {s["filter"]} filter, {s["joint"]} joint, IMU {s["imu"]} '
              f'({r["imu_topic"]}, {r["samples"]} samples; settings from '
-             f'{", ".join(f"{k}: {v}" for k, v in r["settings_origin"].items())})']
+             f'{", ".join(f"{k}: {v}" for k, v in r["settings_origin"].items())})',
+             f'  platform (sensor calibrations taken off the readings): {r["platform_file"]["file"]} '
+             f'({r["platform_file"]["origin"]})']
     lines += _run_differences(r)
     if not r['calibrated']:
         lines.append('  the replayed filter never calibrated (no rest window): no error figures')
