@@ -1,8 +1,9 @@
-"""The estimator replay on a platform overlay: the sensor calibrations taken off as the nodes do.
+"""The offline paths on a platform overlay: the sensor calibrations taken off as the nodes do.
 
 On the reference bag of the sec. 5.4.1 validation (recorded on the packaged platform, zero
-calibrations) the nominal replay reproduces the recorded filter bit for bit; an overlay's
-encoder offsets move only the encoder reference, an IMU bias moves the filter.
+calibrations) the nominal estimator replay reproduces the recorded filter bit for bit; an
+overlay's encoder offsets move only the encoder reference, an IMU bias moves the filter.  The
+offline closed loop reads the rig's offsets and takes off those of the controller's platform.
 """
 
 from __future__ import annotations
@@ -10,13 +11,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from tvc_control.trajectories import TrajectorySpec
+from tvc_model.params import load_platform
 
 from tvc_bringup import replay
+from tvc_bringup.offline_loop import closed_loop
 
 BAG = Path(__file__).resolve().parents[4] / 'bags' / 'estimator_validation_gimbaled'
 ALPHA_OFFSET = math.radians(1.0)
+NOMINAL = load_platform()
 
 
 def _overlay(tmp_path, sensors) -> Path:
@@ -64,3 +70,22 @@ def test_the_command_line_takes_the_overlay(tmp_path, capsys):
     bad = _overlay(tmp_path, {'encoder': {'zero_offset': [1.0, 0.0]}})      # beyond the loader's +-0.2 rad
     assert replay.main([str(BAG), '--what', 'estimator', '--platform', str(bad)]) == 2
     assert 'sensors.encoder.zero_offset' in capsys.readouterr().err
+
+
+def test_the_offline_loop_takes_the_rig_offsets_off(tmp_path):
+    """The loop on a rig with encoder offsets (whole counts) runs as the nominal rig's when the
+    controller's platform knows them, and holds the reading, not the table, when it does not."""
+    res = NOMINAL.sensors.encoder.resolution
+    rig = load_platform(_overlay(tmp_path, {'encoder': {'zero_offset': [6 * res, -3 * res]}}))
+    spec = TrajectorySpec(kind='step', amplitude=math.radians(3.0), rest_duration=0.2)
+
+    def final(platform, model=None):
+        periods = list(closed_loop(platform, spec, 1.5, model_platform=model))
+        return np.array([p.output for p in periods]), periods[-1].state
+    u0, s0 = final(NOMINAL)
+    u1, s1 = final(rig)
+    assert np.allclose(u1, u0, rtol=0.0, atol=1e-9)
+    assert abs(s1.alpha - s0.alpha) < 1e-9 and abs(s1.beta - s0.beta) < 1e-9
+    _, s2 = final(rig, NOMINAL)           # the controller's platform without the offsets
+    assert (s0.alpha - s2.alpha) == pytest.approx(6 * res, abs=2 * res)
+    assert (s0.beta - s2.beta) == pytest.approx(-3 * res, abs=2 * res)
