@@ -167,3 +167,13 @@ def test_estimator_node_started_with_the_overlay_takes_the_biases_off(node_facto
     a, g = out.linear_acceleration, out.angular_velocity
     assert np.allclose([a.x, a.y, a.z], f, rtol=0.0, atol=1e-12)
     assert np.allclose([g.x, g.y, g.z], w, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize('node_class', [EncoderNode, EstimatorNode], ids=['encoders', 'estimator'])
+def test_a_bad_platform_file_is_refused_at_start(node_factory, tmp_path, node_class):
+    with pytest.raises(ValueError, match='cannot read platform file'):
+        node_factory(node_class, parameter_overrides=[Parameter('platform_file', value=str(tmp_path / 'none.yaml'))])
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(yaml.safe_dump({'base': '', 'sensors': {'imu': {'gyro_bias': [0.0] * 5}}}))
+    with pytest.raises(ValueError, match='sensors.imu.gyro_bias'):
+        node_factory(node_class, parameter_overrides=[Parameter('platform_file', value=str(bad))])
