@@ -23,6 +23,8 @@
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-scipy</test_depend>
   <test_depend>python3-vqf-pip</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>tvc_sim</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
