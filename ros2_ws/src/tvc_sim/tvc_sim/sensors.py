@@ -11,8 +11,10 @@
   is called once per DAQ frame, in order), plus
 
   - a constant bias per axis: the rig's calibration ``sensors.imu.accel_bias`` /
-    ``gyro_bias`` (zero nominally; an identified overlay carries them) plus a
-    per-run ``N(0, bias_sigma)`` drawn at construction;
+    ``gyro_bias`` (zero nominally; an identified overlay carries them; added by
+    :class:`tvc_model.sensor_calibration.SensorCalibration`, whose inverse the
+    consumers apply) plus a per-run ``N(0, bias_sigma)`` drawn at construction
+    (unknown to the consumers: the estimator's rest window finds it);
   - white noise per sample, ``sigma = noise_density * sqrt(ENBW)`` with
     ``ENBW = noise_bandwidth_factor * bandwidth`` (see :class:`tvc_model.params.Imu`;
     pi/2 * 50 Hz, the first-order-filter value; the 3 ms filter time constant is
@@ -22,7 +24,8 @@
     (:mod:`tvc_model.sensor_scaling`).
 
 * Gimbal encoders: alpha and beta plus the encoders' zero offsets
-  ``sensors.encoder.zero_offset`` quantized to 0.18 deg counts (no noise: an
+  ``sensors.encoder.zero_offset`` (:class:`~tvc_model.sensor_calibration.SensorCalibration`)
+  quantized to 0.18 deg counts (no noise: an
   optical incremental encoder does not miss counts at these speeds).
 * Pressure transducers (chambers A and B of both actuators, supply) through the
   10-bit ADC; the 0.3 psi quantization dominates their noise, so none is added.
@@ -48,18 +51,16 @@ import numpy as np
 
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import Platform
+from tvc_model.sensor_calibration import IMU_NAMES, SensorCalibration
 from tvc_model.sensor_scaling import ADC_CHANNEL_COUNT, ADC_CHANNELS, LinearScale, SensorScaling
 
 from .imu_filter import FrameLowPass
-
-#: IMU names, in the order of :attr:`SensorModel.heights`.
-IMU_NAMES = ('lower', 'upper')
 
 # The frame's channels, in the order of SensorModel's stacked scale.
 _ACCEL, _GYRO, _ENCODER = slice(0, 6), slice(6, 12), slice(12, 14)   # accel, gyro: lower then upper
 _PRESSURE, _LOAD_CELL = slice(14, 19), slice(19, 21)                 # pressures: ADC_CHANNELS order
 _PRESSURE_A, _PRESSURE_B, _SUPPLY = slice(14, 18, 2), slice(15, 18, 2), 18   # HA1 then HA2; supply
-_IMU_CHANNELS = (('lower', slice(0, 3), slice(6, 9)), ('upper', slice(3, 6), slice(9, 12)))
+_IMU_CHANNELS = tuple(zip(IMU_NAMES, (slice(0, 3), slice(3, 6)), (slice(6, 9), slice(9, 12))))   # accel, gyro
 _CHANNELS = 21
 # Where each of the frame's standard normals goes: drawn per IMU (accel 3, gyro 3), then the load cells.
 _NOISE_ORDER = np.array([0, 1, 2, 6, 7, 8, 3, 4, 5, 9, 10, 11, 19, 20])
@@ -148,10 +149,13 @@ class SensorModel:
     ----------
     scaling : SensorScaling
         The converters.
+    calibration : SensorCalibration
+        The rig's constant biases (``platform.sensors``), added to the readings.
     heights : ndarray, shape (2,)
-        Heights of the lower and upper IMU above O, m.
+        Heights of the lower and upper IMU above O, m (rows in :data:`IMU_NAMES` order).
     accel_bias, gyro_bias : ndarray, shape (2, 3)
-        This run's constant IMU biases (row per IMU), m/s^2 and rad/s.
+        This run's constant IMU biases (row per IMU: the rig's plus this run's draw),
+        m/s^2 and rad/s.
     encoder_offset : ndarray, shape (2,)
         Encoder reading minus the true (alpha, beta), rad.
     """
@@ -159,17 +163,16 @@ class SensorModel:
     def __init__(self, platform: Platform, seed: int, joint: str, dlpf: bool = True):
         self.kinematics = PlatformKinematics(platform, joint)
         self.scaling = SensorScaling(platform)
+        self.calibration = SensorCalibration.of(platform)
         s = platform.sensors
         self._imu = s.imu
         self._load_cell_noise = s.load_cell.noise
         g = platform.geometry
         self.heights = np.array([g.imu_lower_height, g.imu_upper_height])
         self._rng = np.random.default_rng(seed)
-        self.accel_bias = (np.reshape(s.imu.accel_bias, (2, 3))
-                           + self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3)))
-        self.gyro_bias = (np.reshape(s.imu.gyro_bias, (2, 3))
-                          + self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3)))
-        self.encoder_offset = np.array(s.encoder.zero_offset, dtype=float)
+        self.accel_bias = self.calibration.accel_bias + self._rng.normal(0.0, s.imu.accel_bias_sigma, (2, 3))
+        self.gyro_bias = self.calibration.gyro_bias + self._rng.normal(0.0, s.imu.gyro_bias_sigma, (2, 3))
+        self.encoder_offset = self.calibration.encoder_offset
         period, lead = platform.daq.period, s.imu.sample_lead
         self._filters = (None if not dlpf else (
             FrameLowPass(s.imu.dlpf_accel_bandwidth, s.imu.dlpf_accel_delay, period, lead, 6),
@@ -232,7 +235,7 @@ class SensorModel:
         v[_ENCODER] = state.alpha, state.beta
         v[_PRESSURE_A], v[_PRESSURE_B], v[_SUPPLY] = state.pressure_a, state.pressure_b, state.supply_pressure
         v[_LOAD_CELL] = state.forces
-        v += self._bias       # (true + bias) + noise, as for each sensor on its own
+        v += self._bias       # reading = truth + bias (SensorCalibration's convention), then + noise
         v[_NOISE_ORDER] += self._rng.standard_normal(_NOISE_ORDER.size) * self._noise_sigma
         counts = self._frame_scale.to_counts(v)
         si = self._frame_scale.to_si(counts)
