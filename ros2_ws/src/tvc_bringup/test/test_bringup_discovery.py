@@ -26,6 +26,7 @@ import pytest
 from tvc_bringup.ament import share_directory
 from tvc_bringup.graph import LOCALHOST_PROFILE, GraphOptions, discovery_message, hardware_graph, simulation_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
+from tvc_runtime.authentication import create_keys
 from tvc_testing.fixtures import next_domain_id, ros_env, spin_until
 
 
@@ -109,9 +110,10 @@ def test_a_machine_on_the_subnet_that_names_this_host_cannot_discover_the_graph(
 </profiles>
 ''')
     local_domain, subnet_domain = next_domain_id(), next_domain_id()
+    create_keys(tmp_path / 'keys')        # the hardware graph's planner signs by default
     graphs = []
     for domain, args in ((local_domain, []), (subnet_domain, ['discovery:=subnet'])):
-        opts = parse_launch_arguments(args, 'hardware')
+        opts = parse_launch_arguments([*args, f'key_dir:={tmp_path / "keys"}'], 'hardware')
         planner = [n for n in hardware_graph(opts, share_directory) if n.name == 'planner']
         graphs.append(Graph(planner, opts.namespace, env=ros_env(domain), echo=lambda line: None))
     try:
@@ -129,8 +131,9 @@ def test_a_machine_on_the_subnet_that_names_this_host_cannot_discover_the_graph(
             g.shutdown()
 
 
-def test_a_local_process_still_discovers_the_confined_graph(ros_domain, node_factory, executor):
-    opts = GraphOptions()
+def test_a_local_process_still_discovers_the_confined_graph(ros_domain, node_factory, executor, tmp_path):
+    create_keys(tmp_path / 'keys')
+    opts = GraphOptions(key_dir=str(tmp_path / 'keys'))
     planner = [n for n in hardware_graph(opts, share_directory) if n.name == 'planner']
     graph = Graph(planner, opts.namespace, env=ros_env(ros_domain), echo=lambda line: None)
     try:
