@@ -16,6 +16,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-cobs-pip</test_depend>
   <test_depend>python3-serial</test_depend>
+  <test_depend>tvc_testing</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -14,7 +14,6 @@ import logging
 import os
 import shutil
 import sqlite3
-import subprocess
 import sys
 from pathlib import Path
 
@@ -144,12 +143,12 @@ def test_info_report_and_reindex_give_one_line_and_status_2(tmp_path, capsys, ca
 
 
 @pytest.mark.parametrize('case', ['random_mcap', 'sqlite_bag', 'wrong_serialization_format'])
-def test_play_gives_one_line_and_status_2(ros_domain, tmp_path, case):
+def test_play_gives_one_line_and_status_2(ros_domain, tmp_path, case, processes):
     make, problem = BAD[case]
     path = make(tmp_path)
     cmd = [str(ROS2RUN), 'tvc_bags', 'play', str(path)] if ROS2RUN.exists() else \
         [sys.executable, '-m', 'tvc_bags.player_node', str(path)]
-    r = subprocess.run(cmd, env=ros_env(ros_domain), capture_output=True, text=True, timeout=60)
+    r = processes.run(cmd, env=ros_env(ros_domain), capture_output=True, text=True, timeout=60)
     err = r.stderr.strip()
     assert r.returncode == 2 and err.splitlines() == [err] and err.startswith('play: error: '), err
     assert str(path) in err and problem in err, err

@@ -128,7 +128,7 @@ def _three_readers_agree(bag: Path) -> int:
     return len(ours)
 
 
-def test_a_killed_recorder_loses_at_most_the_last_second(ros_domain, tmp_path):
+def test_a_killed_recorder_loses_at_most_the_last_second(ros_domain, tmp_path, processes):
     stop, sent = threading.Event(), {t: [] for t in TOPICS}
     source = _publisher(ros_domain, stop, sent)
     env = ros_env(ros_domain)
@@ -140,7 +140,7 @@ def test_a_killed_recorder_loses_at_most_the_last_second(ros_domain, tmp_path):
         start, launched = time.monotonic(), time.time_ns()
         for after in KILL_AFTER:
             out = tmp_path / f'kill_{after:g}'
-            procs[after] = subprocess.Popen(
+            procs[after] = processes.popen(
                 _command('record', *TOPICS, '-o', str(out), '--expect', NEVER, '--expect-timeout', '2'),
                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             outputs[after] = []
@@ -152,9 +152,6 @@ def test_a_killed_recorder_loses_at_most_the_last_second(ros_domain, tmp_path):
             procs[after].wait(timeout=10)
     finally:
         stop.set()
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
         source.join(timeout=10)
     time.sleep(0.2)
     checked = 0
@@ -208,39 +205,34 @@ def _short_bag(path: Path, n: int = 75) -> Path:
     return path
 
 
-def test_a_player_waits_for_late_subscribers(ros_domain, tmp_path, node_factory, executor):
+def test_a_player_waits_for_late_subscribers(ros_domain, tmp_path, node_factory, executor, processes):
     bag = _short_bag(tmp_path / 'short')
-    player = subprocess.Popen(_command('play', str(bag), '--wait-for-subscribers', '60'), env=ros_env(ros_domain),
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        time.sleep(2.0)                    # the player is up (or nearly) before anyone listens
-        got = {'sensor': [], 'command': []}
-        node = node_factory('late_listener')
-        node.create_subscription(String, '/late/sensor', lambda m: got['sensor'].append(int(m.data)),
-                                 qos_profile_sensor_data)
-        node.create_subscription(String, '/late/command', lambda m: got['command'].append(int(m.data)),
-                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        done = spin_until(executor, lambda: player.poll() is not None, timeout=90.0)
-        spin_until(executor, lambda: all(len(v) == 75 for v in got.values()), timeout=2.0)
-        out = player.communicate(timeout=10)[0]
-        assert done and player.returncode == 0, out
-        assert got['command'] == list(range(75)), (got, out)
-        # best effort: nothing lost to discovery (the first message arrives), and what a loaded host
-        # drops in transport is a few (one seen at a load of 20 on the 2 cores)
-        lost = 75 - len(got['sensor'])
-        print(f'best-effort topic: {lost} of 75 lost in transport')
-        assert got['sensor'][:1] == [0] and got['sensor'] == sorted(got['sensor']) and lost <= 7, (got, out)
-        assert 'every played topic has a subscriber' in out, out
-    finally:
-        if player.poll() is None:
-            player.kill()
-            player.wait()
+    player = processes.popen(_command('play', str(bag), '--wait-for-subscribers', '60'), env=ros_env(ros_domain),
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(2.0)                    # the player is up (or nearly) before anyone listens
+    got = {'sensor': [], 'command': []}
+    node = node_factory('late_listener')
+    node.create_subscription(String, '/late/sensor', lambda m: got['sensor'].append(int(m.data)),
+                             qos_profile_sensor_data)
+    node.create_subscription(String, '/late/command', lambda m: got['command'].append(int(m.data)),
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    done = spin_until(executor, lambda: player.poll() is not None, timeout=90.0)
+    spin_until(executor, lambda: all(len(v) == 75 for v in got.values()), timeout=2.0)
+    out = player.communicate(timeout=10)[0]
+    assert done and player.returncode == 0, out
+    assert got['command'] == list(range(75)), (got, out)
+    # best effort: nothing lost to discovery (the first message arrives), and what a loaded host
+    # drops in transport is a few (one seen at a load of 20 on the 2 cores)
+    lost = 75 - len(got['sensor'])
+    print(f'best-effort topic: {lost} of 75 lost in transport')
+    assert got['sensor'][:1] == [0] and got['sensor'] == sorted(got['sensor']) and lost <= 7, (got, out)
+    assert 'every played topic has a subscriber' in out, out
 
 
-def test_a_player_without_subscribers_says_so_and_plays(ros_domain, tmp_path):
+def test_a_player_without_subscribers_says_so_and_plays(ros_domain, tmp_path, processes):
     bag = _short_bag(tmp_path / 'short', n=5)
-    r = subprocess.run(_command('play', str(bag), '--wait-for-subscribers', '0.5'), env=ros_env(ros_domain),
-                       capture_output=True, text=True, timeout=60)
+    r = processes.run(_command('play', str(bag), '--wait-for-subscribers', '0.5'), env=ros_env(ros_domain),
+                      capture_output=True, text=True, timeout=60)
     out = r.stdout + r.stderr
     assert r.returncode == 0 and 'after 0.5 s 2 topics have no subscriber: /late/command, /late/sensor' in out, out
     assert 'played 10 messages' in out, out

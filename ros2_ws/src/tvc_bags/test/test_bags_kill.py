@@ -46,11 +46,11 @@ def _command(exe: str, *args: str) -> list[str]:
     return [sys.executable, '-m', MODULES[exe], *args]
 
 
-def _start_recorder(out: Path, domain: int) -> subprocess.Popen:
+def _start_recorder(processes, out: Path, domain: int) -> subprocess.Popen:
     cmd = _command('record', '--regex', '^/kill/', '-o', str(out), '--chunk-size', '2048',
                    '--polling-interval', '0.05')
-    return subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    return processes.popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True)
 
 
 def _publish(node_factory, executor, proc) -> None:
@@ -76,16 +76,12 @@ def _payloads(messages) -> list[str]:
     return out
 
 
-def test_sigterm_finalizes_the_bag(node_factory, executor, ros_domain, tmp_path):
+def test_sigterm_finalizes_the_bag(node_factory, executor, ros_domain, tmp_path, processes):
     out = tmp_path / 'term'
-    proc = _start_recorder(out, ros_domain)
-    try:
-        _publish(node_factory, executor, proc)
-        proc.send_signal(signal.SIGTERM)
-        stdout, _ = proc.communicate(timeout=15)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    proc = _start_recorder(processes, out, ros_domain)
+    _publish(node_factory, executor, proc)
+    proc.send_signal(signal.SIGTERM)
+    stdout, _ = proc.communicate(timeout=15)
     assert proc.returncode == 0, stdout
     assert f'Messages:       {N}' in stdout and '/kill/chatter' in stdout
     bag = BagReader(out)
@@ -96,16 +92,12 @@ def test_sigterm_finalizes_the_bag(node_factory, executor, ros_domain, tmp_path)
             [f'm{i:04d}' for i in range(N)]
 
 
-def test_sigkill_leaves_readable_chunks(node_factory, executor, ros_domain, tmp_path):
+def test_sigkill_leaves_readable_chunks(node_factory, executor, ros_domain, tmp_path, processes):
     out = tmp_path / 'kill'
-    proc = _start_recorder(out, ros_domain)
-    try:
-        _publish(node_factory, executor, proc)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.communicate(timeout=15)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    proc = _start_recorder(processes, out, ros_domain)
+    _publish(node_factory, executor, proc)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=15)
     assert proc.returncode == -signal.SIGKILL
     assert not (out / 'metadata.yaml').exists()
     (mcap_file,) = out.glob('*.mcap')
@@ -143,10 +135,10 @@ def test_sigkill_leaves_readable_chunks(node_factory, executor, ros_domain, tmp_
     assert decoded == got
 
 
-def test_commands_reject_bad_options(ros_domain, tmp_path):
+def test_commands_reject_bad_options(ros_domain, tmp_path, processes):
     def run(*args):
-        return subprocess.run(_command(*args), env=ros_env(ros_domain), capture_output=True,
-                              text=True, timeout=30)
+        return processes.run(_command(*args), env=ros_env(ros_domain), capture_output=True,
+                             text=True, timeout=30)
     r = run('record', '-e', '(', '-o', str(tmp_path / 'never'))
     assert r.returncode == 2 and 'bad topic regex' in r.stderr
     assert not (tmp_path / 'never').exists()

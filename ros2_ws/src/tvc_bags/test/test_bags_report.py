@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 import sys
 
 import matplotlib.image as mpimg
@@ -139,17 +138,17 @@ def test_report_metrics_and_figures(tmp_path, kin):
         assert np.std(img) > 0.01                       # not a blank canvas
 
 
-def test_report_command_line(tmp_path, kin):
+def test_report_command_line(tmp_path, kin, processes):
     bag = tmp_path / 'synthetic'
     _write_bag(bag, kin)
     out = tmp_path / 'cli'
-    r = subprocess.run([sys.executable, '-m', 'tvc_bags.report', str(bag), '-o', str(out),
-                        '--namespace', 'tvc'], capture_output=True, text=True, timeout=300)
+    r = processes.run([sys.executable, '-m', 'tvc_bags.report', str(bag), '-o', str(out),
+                       '--namespace', 'tvc'], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert 'HA2 length error' in r.stdout and 'max 2.000 mm' in r.stdout
     assert (out / 'metrics.json').exists() and (out / 'errors.png').exists()
-    bad = subprocess.run([sys.executable, '-m', 'tvc_bags.report', str(bag), '-o', str(out),
-                          '--namespace', 'other'], capture_output=True, text=True, timeout=300)
+    bad = processes.run([sys.executable, '-m', 'tvc_bags.report', str(bag), '-o', str(out),
+                         '--namespace', 'other'], capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and 'none of the contract topics' in bad.stderr
 
 

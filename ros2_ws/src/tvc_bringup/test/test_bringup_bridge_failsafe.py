@@ -2,7 +2,6 @@
 a stalled DAQ clock that recovers, diagnostics that report dropped commands."""
 
 import dataclasses
-import subprocess
 import sys
 
 import pytest
@@ -130,7 +129,7 @@ def test_a_failed_reader_thread_nulls_and_raises_out_of_the_executor(rig, execut
     assert st.level == DiagnosticStatus.ERROR and 'reader thread failed' in st.message
 
 
-def test_entry_point_exits_non_zero_when_the_reader_thread_fails(tmp_path, ros_domain):
+def test_entry_point_exits_non_zero_when_the_reader_thread_fails(tmp_path, ros_domain, processes):
     link = str(tmp_path / 'daq')
     emu = DaqEmulator(PLATFORM, link=link)
     emu.start()
@@ -145,8 +144,8 @@ def test_entry_point_exits_non_zero_when_the_reader_thread_fails(tmp_path, ros_d
             'from tvc_daq_bridge.serial_node import main\n'
             'sys.exit(main())\n')
     try:
-        proc = subprocess.run([sys.executable, '-c', code, '--ros-args', '-p', f'port:={link}'],
-                              env=ros_env(ros_domain), capture_output=True, text=True, timeout=30)
+        proc = processes.run([sys.executable, '-c', code, '--ros-args', '-p', f'port:={link}'],
+                             env=ros_env(ros_domain), capture_output=True, text=True, timeout=30)
         assert proc.returncode != 0 and 'reader thread failed' in proc.stderr, proc.stderr[-2000:]
         frames = [f for _, f in emu.received]
         assert frames and frames[-1].null

@@ -117,12 +117,19 @@ def test_lifecycle_topics_and_stamps(rig, executor):
 
 
 def test_command_reaches_the_daq_and_moves_the_spool(tmp_path, node_factory, executor):
-    """Stepped emulator: each command is on the wire before the DAQ period that executes it."""
+    """Stepped emulator: each command is on the wire before the DAQ period that executes it.
+
+    The emulator runs its periods when the test says, but the bridge ages commands on the wall
+    clock: a loaded host may take longer than a period between the sample and its command (all in
+    this process), so the age limit is the parameter's maximum, and the stale command is older still.
+    """
     link = str(tmp_path / 'daq')
     emu = DaqEmulator(PLATFORM, link=link, seed=3)
     emu.open()                                               # no thread: the test runs the periods
+    max_age = 1.0                                            # s: max_command_age's upper bound
     bridge = node_factory(SerialBridgeNode, parameter_overrides=[   # no watchdog null between steps
-        Parameter('port', value=link), Parameter('command_watchdog_periods', value=50)])
+        Parameter('port', value=link), Parameter('command_watchdog_periods', value=50),
+        Parameter('max_command_age', value=max_age)])
     probe = node_factory('probe')
     got = []
     probe.create_subscription(Imu, 'imu/lower/data_raw', got.append, qos_profile_sensor_data)
@@ -145,9 +152,13 @@ def test_command_reaches_the_daq_and_moves_the_spool(tmp_path, node_factory, exe
 
     def deliver(msg) -> None:
         """Publish, wait until the bridge wrote the frame and the DAQ can read it, run one period."""
-        sent = bridge._link.stats.sent
+        sent, stale = bridge._link.stats.sent, bridge.counters['commands_stale']
         cmd_pub.publish(msg)
-        assert spin_until(executor, lambda: bridge._link.stats.sent > sent, timeout=10.0)
+        assert spin_until(executor, lambda: bridge._link.stats.sent > sent
+                          or bridge.counters['commands_stale'] > stale, timeout=10.0)
+        age = (bridge.get_clock().now().nanoseconds - stamp_ns(msg)) * 1e-9
+        print(f'command written {age * 1e3:.1f} ms after the stamp of the sample it answers')
+        assert bridge.counters['commands_stale'] == stale, f'{age:.3f} s from the sample to its command'
         assert select.select([emu.port], [], [], 5.0)[0]
         emu.tick()
 
@@ -169,18 +180,20 @@ def test_command_reaches_the_daq_and_moves_the_spool(tmp_path, node_factory, exe
         # executed over that period: 0.05 rad takes 2 sqrt(0.05 / 1613) = 11 ms
         np.testing.assert_allclose([v.state(emu.t)[0] for v in emu.valves.spools], [0.05, -0.05], atol=step)
         assert bridge.counters['commands_forwarded'] == 1
-        # a command older than one period is dropped, never sent
+        # a command older than the limit is dropped, never sent
         sent = bridge._link.stats.sent
-        old = Time(nanoseconds=stamp_ns(sample) - 100_000_000).to_msg()
+        old = Time(nanoseconds=stamp_ns(sample) - int(2 * max_age * 1e9)).to_msg()
         cmd_pub.publish(command(old, motions))
         assert spin_until(executor, lambda: bridge.counters['commands_stale'] == 1)
         assert bridge._link.stats.sent == sent
         # an invalid command is rejected: the DAQ gets the null instead
         bad = command(latest_sample().header.stamp, motions)
         bad.valves[0].accelerations = [math.nan] * len(bad.valves[0].accelerations)
+        received = len(emu.received)
         deliver(bad)
-        assert bridge.counters['commands_rejected'] == 1 and emu.stats.null_commands == 2
-        assert emu.received[-1][1].null
+        assert bridge.counters['commands_rejected'] == 1 and emu.stats.commands == 1
+        # the null in its place (and any null of the bridge's watchdog, should the host stall 1 s)
+        assert all(f.null for _, f in list(emu.received)[received:]) and len(emu.received) > received
         bridge._stop_link()
     finally:
         emu.port.close()
@@ -263,14 +276,14 @@ def test_bad_parameters_fail_configuration(node_factory):
     assert 'encoder_sign' in bridge.configure_error
 
 
-def test_entry_point_streams_and_nulls_the_valves_on_sigint(tmp_path, ros_domain):
+def test_entry_point_streams_and_nulls_the_valves_on_sigint(tmp_path, ros_domain, processes):
     link = str(tmp_path / 'daq')
     emu = DaqEmulator(PLATFORM, link=link)
     emu.start()
     try:
-        proc = subprocess.Popen([sys.executable, '-m', 'tvc_daq_bridge.serial_node', '--ros-args',
-                                 '-p', f'port:={link}'], env=ros_env(ros_domain),
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        proc = processes.popen([sys.executable, '-m', 'tvc_daq_bridge.serial_node', '--ros-args',
+                                '-p', f'port:={link}'], env=ros_env(ros_domain),
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         deadline = time.monotonic() + 15.0
         while not emu.received and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -287,10 +300,10 @@ def test_entry_point_streams_and_nulls_the_valves_on_sigint(tmp_path, ros_domain
         emu.stop()
 
 
-def test_entry_point_exits_2_on_bad_parameters(ros_domain):
-    proc = subprocess.run([sys.executable, '-m', 'tvc_daq_bridge.serial_node', '--ros-args',
-                           '-p', 'baud:=5'], env=ros_env(ros_domain), capture_output=True, text=True,
-                          timeout=30)
+def test_entry_point_exits_2_on_bad_parameters(ros_domain, processes):
+    proc = processes.run([sys.executable, '-m', 'tvc_daq_bridge.serial_node', '--ros-args',
+                          '-p', 'baud:=5'], env=ros_env(ros_domain), capture_output=True, text=True,
+                         timeout=30)
     assert proc.returncode == 2 and 'baud' in proc.stderr
 
 

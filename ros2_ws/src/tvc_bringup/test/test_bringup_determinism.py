@@ -26,6 +26,7 @@ from tvc_bringup.graph import simulation_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 from tvc_bringup.ament import find_executable, share_directory
 from tvc_testing.fixtures import next_domain_id, ros_env
+from tvc_testing.processes import run as run_in_group
 
 NS = 'determinism'
 ARGS = ('joint:=homokinetic', 'attitude_source:=estimator', 'load:=load1', 'trajectory:=circle',
@@ -66,8 +67,8 @@ def _messages(bag) -> dict[str, dict[int, set[str]]]:
 
 def _run_composed(bag, domain: int, codes: dict) -> None:
     cmd = [str(find_executable('tvc_bringup', 'composed')), *ARGS, f'bag:={bag}']
-    codes[domain] = subprocess.run(cmd, env=ros_env(domain), stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL, timeout=WALL).returncode
+    codes[domain] = run_in_group(cmd, env=ros_env(domain), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL, timeout=WALL).returncode
 
 
 def _assert_identical(a: dict, b: dict) -> None:

@@ -1,6 +1,5 @@
 """The commands a user types first: ``graph sim`` and ``composed`` without recording run to their end."""
 
-import subprocess
 
 import pytest
 
@@ -9,9 +8,9 @@ from tvc_testing.fixtures import ros_env
 
 
 @pytest.mark.parametrize('runner', [('graph', 'sim'), ('composed',)])
-def test_a_short_lock_step_run_without_a_bag_completes(ros_domain, runner):
+def test_a_short_lock_step_run_without_a_bag_completes(ros_domain, runner, processes):
     cmd = [str(find_executable('tvc_bringup', runner[0])), *runner[1:], 'duration:=1.0', 'namespace:=smoke']
-    r = subprocess.run(cmd, env=ros_env(ros_domain), capture_output=True, text=True, timeout=180)
+    r = processes.run(cmd, env=ros_env(ros_domain), capture_output=True, text=True, timeout=180)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-3000:]
     assert 'duration reached after 50 steps (0 missed' in out and 'Traceback' not in out, out[-3000:]

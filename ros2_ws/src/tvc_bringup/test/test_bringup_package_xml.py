@@ -14,7 +14,6 @@ from __future__ import annotations
 import ast
 import os
 import shutil
-import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -103,10 +102,10 @@ def test_package_xml_declares_exactly_what_the_package_imports(package):
         f'{package}: test_depend never imported by its tests'
 
 
-def test_the_serial_bridge_builds_without_the_simulator():
+def test_the_serial_bridge_builds_without_the_simulator(processes):
     """``colcon build --packages-up-to tvc_daq_bridge`` (the rig's computer) builds no tvc_sim (nor its C core)."""
     colcon = shutil.which('colcon') or pytest.skip('colcon is not installed')
-    out = subprocess.run([colcon, '--log-base', os.devnull, 'list', '--packages-up-to', 'tvc_daq_bridge',
-                          '--names-only', '--base-paths', str(SRC)], capture_output=True, text=True,
-                         timeout=120, check=True).stdout.split()
+    out = processes.run([colcon, '--log-base', os.devnull, 'list', '--packages-up-to', 'tvc_daq_bridge',
+                         '--names-only', '--base-paths', str(SRC)], capture_output=True, text=True,
+                        timeout=120, check=True).stdout.split()
     assert sorted(out) == ['tvc_daq_bridge', 'tvc_interfaces', 'tvc_model', 'tvc_runtime', 'tvc_testing']

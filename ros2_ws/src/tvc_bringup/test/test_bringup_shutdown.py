@@ -110,16 +110,15 @@ def _assert_clean(name: str, proc: subprocess.Popen, output: list[str], start: f
 
 @pytest.mark.parametrize('signals', [(signal.SIGINT, signal.SIGINT)] * ROUNDS + [(signal.SIGTERM, signal.SIGINT)],
                          ids=[f'sigint-sigint-{k}' for k in range(ROUNDS)] + ['sigterm-sigint'])
-def test_every_executable_ends_cleanly_on_a_repeated_signal(ros_domain, tmp_path, signals):
+def test_every_executable_ends_cleanly_on_a_repeated_signal(ros_domain, tmp_path, signals, processes):
     env = ros_env(ros_domain)
     ctx, probe, executor = _probe(ros_domain)
     procs, outputs, threads = {}, {}, []
     try:
         for exe, (pkg, args, _) in EXECUTABLES.items():
             args = [a.format(tmp=tmp_path, round=0) for a in args]
-            procs[exe] = subprocess.Popen([str(find_executable(pkg, exe)), *args], env=env,
-                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                          start_new_session=True)
+            procs[exe] = processes.popen([str(find_executable(pkg, exe)), *args], env=env,
+                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             outputs[exe] = []
             threads.append(_collect(procs[exe], outputs[exe]))
         _wait_for_nodes(probe, executor, {n for _, _, n in EXECUTABLES.values()})
@@ -128,29 +127,25 @@ def test_every_executable_ends_cleanly_on_a_repeated_signal(ros_domain, tmp_path
         for exe, proc in procs.items():
             _assert_clean(exe, proc, outputs[exe], start)
     finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
 
 
-def _hardware_port(tmp_path, env):
+def _hardware_port(processes, tmp_path, env):
     link = str(tmp_path / 'daq')
-    emu = subprocess.Popen([str(find_executable('tvc_sim', 'emulator')), '--link', link], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    emu = processes.popen([str(find_executable('tvc_sim', 'emulator')), '--link', link], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert 'DAQ emulator on' in emu.stdout.readline()
     return emu, link
 
 
 @pytest.mark.parametrize('kind', ['sim', 'hardware'])
-def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kind):
+def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kind, processes):
     env = ros_env(ros_domain)
     extra, emu = [], None
     if kind == 'hardware':
-        emu, link = _hardware_port(tmp_path, env)
+        emu, link = _hardware_port(processes, tmp_path, env)
         extra = [f'port:={link}']
     else:
         extra = ['mode:=realtime', 'duration:=0']
@@ -177,15 +172,12 @@ def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kin
         assert 'Traceback' not in text, text[-3000:]
     finally:
         graph.shutdown()
-        if emu is not None and emu.poll() is None:
-            emu.kill()
-            emu.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
 
 
-def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path):
+def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path, processes):
     env = ros_env(ros_domain)
     ctx, probe, executor = _probe(ros_domain)
     procs, outputs = {}, {}
@@ -193,9 +185,8 @@ def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path):
         for exe in ('graph', 'composed'):
             args = (['sim'] if exe == 'graph' else []) + \
                 ['mode:=realtime', 'duration:=0', f'namespace:={exe}', 'record:=true', f'bag:={tmp_path / exe}']
-            procs[exe] = subprocess.Popen([str(find_executable('tvc_bringup', exe)), *args], env=env,
-                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                          start_new_session=True)
+            procs[exe] = processes.popen([str(find_executable('tvc_bringup', exe)), *args], env=env,
+                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             outputs[exe] = []
             _collect(procs[exe], outputs[exe])
 
@@ -211,21 +202,16 @@ def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path):
             _assert_clean(exe, proc, outputs[exe], start, wall=EXIT_WALL + GRACE_SIGINT)
             assert (tmp_path / exe / 'metadata.yaml').exists(), f'{exe}: the bag was not finalized'
     finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
 
 
-def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, tmp_path):
+def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, tmp_path, processes):
     env = ros_env(ros_domain)
-    emu, link = _hardware_port(tmp_path, env)
-    bridge = subprocess.Popen([str(find_executable('tvc_daq_bridge', 'serial')), '--ros-args', '-p', f'port:={link}'],
-                              env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              start_new_session=True)
+    emu, link = _hardware_port(processes, tmp_path, env)
+    bridge = processes.popen([str(find_executable('tvc_daq_bridge', 'serial')), '--ros-args', '-p', f'port:={link}'],
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out: list[str] = []
     _collect(bridge, out)
     ctx, probe, executor = _probe(ros_domain)
@@ -243,10 +229,6 @@ def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, t
         nulls = int(report.split(' null')[0].rsplit('(', 1)[1])
         assert nulls >= 2, report       # one when the port opened, one at the shutdown (no planner runs)
     finally:
-        for p in (bridge, emu):
-            if p.poll() is None:
-                p.kill()
-                p.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()

@@ -1,7 +1,6 @@
 """Node-level tests of ``tvc_control trajectory`` (in-process under sim time, and as a process)."""
 
 import math
-import os
 import signal
 import subprocess
 from pathlib import Path
@@ -137,32 +136,28 @@ def test_invalid_parameter_changes_are_rejected(node_factory):
     assert ok.successful and node.get_parameter('trajectory').value == 'two_point'
 
 
-def _run(ros_domain, *ros_args):
-    return subprocess.Popen([str(ROS2RUN), 'tvc_control', 'trajectory', '--ros-args', *ros_args],
-                            env=ros_env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+def _run(processes, ros_domain, *ros_args):
+    return processes.popen([str(ROS2RUN), 'tvc_control', 'trajectory', '--ros-args', *ros_args],
+                           env=ros_env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True)
 
 
-def test_process_exits_non_zero_with_a_clear_error(ros_domain):
-    proc = _run(ros_domain, '-p', 'trajectory:=spiral')
+def test_process_exits_non_zero_with_a_clear_error(ros_domain, processes):
+    proc = _run(processes, ros_domain, '-p', 'trajectory:=spiral')
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 2
     assert "invalid parameters: trajectory: 'spiral' is not one of" in err
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_process_shuts_down_cleanly(ros_domain, node_factory, executor, sig):
+def test_process_shuts_down_cleanly(ros_domain, node_factory, executor, sig, processes):
     probe = node_factory('probe')
     got = []
     probe.create_subscription(AttitudeSetpoint, 'attitude/setpoint', got.append, 10)
-    proc = _run(ros_domain, '-r', '__ns:=/tvc', '-r', 'attitude/setpoint:=/attitude/setpoint')
-    try:
-        assert spin_until(executor, lambda: len(got) >= 3, timeout=20.0), proc.stderr.read() if proc.poll() else ''
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=15)
-    finally:
-        if proc.poll() is None:
-            os.kill(proc.pid, signal.SIGKILL)
+    proc = _run(processes, ros_domain, '-r', '__ns:=/tvc', '-r', 'attitude/setpoint:=/attitude/setpoint')
+    assert spin_until(executor, lambda: len(got) >= 3, timeout=20.0), proc.stderr.read() if proc.poll() else ''
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=15)
     assert proc.returncode == 0, err
     assert 'Traceback' not in err
 

@@ -8,7 +8,6 @@ firmware's status, the watchdog nulls the valves, and the command line
 selects the firmware.
 """
 
-import subprocess
 import sys
 
 import numpy as np
@@ -16,6 +15,7 @@ import pytest
 import serial
 from tvc_model.params import load_platform
 from tvc_model.stepper import StepperPlanner
+from tvc_testing.processes import run as run_in_group
 
 from tvc_daq_bridge import protocol as p
 from tvc_sim.daq_emulator import DaqEmulator
@@ -82,12 +82,12 @@ def test_c_firmware_executes_the_planned_motion_and_its_watchdog_nulls(emulator)
 
 def test_command_line_selects_the_c_firmware(tmp_path):
     link = tmp_path / 'daq'
-    proc = subprocess.run([sys.executable, '-m', 'tvc_sim.daq_emulator', '--firmware', 'c', '--link',
-                           str(link), '--duration', '0.3'], capture_output=True, text=True, timeout=60)
+    proc = run_in_group([sys.executable, '-m', 'tvc_sim.daq_emulator', '--firmware', 'c', '--link',
+                         str(link), '--duration', '0.3'], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith('DAQ emulator on /dev/pts/') and '0 commands' in proc.stderr
-    bad = subprocess.run([sys.executable, '-m', 'tvc_sim.daq_emulator', '--firmware', 'rust'],
-                         capture_output=True, text=True, timeout=60)
+    bad = run_in_group([sys.executable, '-m', 'tvc_sim.daq_emulator', '--firmware', 'rust'],
+                       capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'firmware' in bad.stderr
     with pytest.raises(ValueError, match='firmware'):
         DaqEmulator(PLATFORM, firmware='rust')

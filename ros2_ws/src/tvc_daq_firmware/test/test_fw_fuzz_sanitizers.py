@@ -23,6 +23,7 @@ from tvc_daq_bridge import protocol as p
 from tvc_daq_bridge.fuzz_corpus import damaged_stream
 from tvc_daq_bridge.stream import StreamDecoder
 from tvc_daq_firmware import clib
+from tvc_testing.processes import run as run_in_group
 
 HARNESS = Path(__file__).with_name('fuzz_rx.c')
 SAN_ENV = {'ASAN_OPTIONS': 'detect_leaks=0:abort_on_error=0:halt_on_error=1',
@@ -88,8 +89,8 @@ def harness():
 def test_c_receiver_on_the_fuzz_corpus_matches_the_bridge_under_sanitizers(harness):
     data = corpus()
     expected = [line(f) for f in StreamDecoder(accept=(p.ValveFrame,)).feed(data)]
-    proc = subprocess.run([str(harness)], input=data, capture_output=True, timeout=120,
-                          env={**os.environ, **SAN_ENV})
+    proc = run_in_group([str(harness)], input=data, capture_output=True, timeout=120,
+                        env={**os.environ, **SAN_ENV})
     assert proc.returncode == 0, proc.stderr.decode()[-3000:]
     assert proc.stderr == b'', proc.stderr.decode()[-3000:]
     lines = proc.stdout.decode().splitlines()
@@ -109,5 +110,5 @@ def test_reference_main_loop_builds_warning_free_and_runs_its_stub_periods():
         exe = clib.executable(main, 'daq_reference_asan', flags=['-Werror', '-Wconversion'], sanitize=True)
     except (OSError, subprocess.SubprocessError) as exc:
         pytest.fail(f'reference_main.c does not build: {exc}')
-    proc = subprocess.run([str(exe)], capture_output=True, timeout=60, env={**os.environ, **SAN_ENV})
+    proc = run_in_group([str(exe)], capture_output=True, timeout=60, env={**os.environ, **SAN_ENV})
     assert proc.returncode == 0 and proc.stderr == b'', proc.stderr.decode()[-3000:]

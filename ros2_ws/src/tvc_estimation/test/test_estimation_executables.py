@@ -19,11 +19,11 @@ def executable(name: str) -> str:
     return str(Path(get_package_prefix('tvc_estimation')) / 'lib' / 'tvc_estimation' / name)
 
 
-def test_complementary_executable_runs_and_stops_cleanly(node_factory, executor, ros_domain):
-    proc = subprocess.Popen([sys.executable, executable('complementary'), '--ros-args',
-                             '-p', 'joint:=gimbaled', '-r', '__ns:=/tvc'],
-                            env=ros_env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+def test_complementary_executable_runs_and_stops_cleanly(node_factory, executor, ros_domain, processes):
+    proc = processes.popen([sys.executable, executable('complementary'), '--ros-args',
+                            '-p', 'joint:=gimbaled', '-r', '__ns:=/tvc'],
+                           env=ros_env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True)
     try:
         rig = node_factory('exe_rig', namespace='tvc')
         pub = rig.create_publisher(Imu, 'imu/lower/data_raw', qos_profile_sensor_data)
@@ -52,11 +52,11 @@ def test_complementary_executable_runs_and_stops_cleanly(node_factory, executor,
     assert proc.returncode == 0, out
 
 
-def test_executables_reject_bad_parameters(ros_domain):
+def test_executables_reject_bad_parameters(ros_domain, processes):
     for name, args in (('complementary', ['-p', 'filter:=kalman']),
                        ('complementary', ['-p', 'weight:=1.5']),
                        ('encoders', ['-p', 'joint:=homokinetic'])):
-        proc = subprocess.run([sys.executable, executable(name), '--ros-args', *args],
-                              env=ros_env(ros_domain), capture_output=True, text=True, timeout=30)
+        proc = processes.run([sys.executable, executable(name), '--ros-args', *args],
+                             env=ros_env(ros_domain), capture_output=True, text=True, timeout=30)
         assert proc.returncode != 0
         assert 'invalid parameters' in proc.stderr or 'weight' in proc.stderr

@@ -25,20 +25,20 @@ sys.exit(run(Probe, 'probe'))
 '''
 
 
-def _start(ros_domain, *ros_args):
-    return subprocess.Popen([sys.executable, '-c', NODE, '--ros-args', *ros_args], env=ros_env(ros_domain),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _start(processes, ros_domain, *ros_args):
+    return processes.popen([sys.executable, '-c', NODE, '--ros-args', *ros_args], env=ros_env(ros_domain),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def test_invalid_parameters_exit_2_with_the_reason(ros_domain):
-    proc = _start(ros_domain, '-p', 'gain:=-1.0')
+def test_invalid_parameters_exit_2_with_the_reason(ros_domain, processes):
+    proc = _start(processes, ros_domain, '-p', 'gain:=-1.0')
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 2 and 'probe: invalid parameters: gain must be >= 0' in err, (out, err)
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_ends_the_node_cleanly(ros_domain, sig):
-    proc = _start(ros_domain)
+def test_a_signal_ends_the_node_cleanly(ros_domain, sig, processes):
+    proc = _start(processes, ros_domain)
     assert proc.stdout.readline().strip() == 'spinning'
     time.sleep(0.2)
     proc.send_signal(sig)
@@ -70,10 +70,10 @@ sys.exit(run(Probe, 'probe', done=lambda node: node.ticks >= int(sys.argv[1]), f
 '''
 
 
-def test_a_second_sigint_during_shutdown_changes_nothing(ros_domain):
+def test_a_second_sigint_during_shutdown_changes_nothing(ros_domain, processes):
     # what Ctrl-C under ros2 launch gives: the terminal's SIGINT, then launch's, 30 ms apart
     # (ten processes side by side, each signalled once they spin)
-    procs = [_start(ros_domain, '-r', f'__node:=probe{k}') for k in range(10)]
+    procs = [_start(processes, ros_domain, '-r', f'__node:=probe{k}') for k in range(10)]
     for proc in procs:
         assert proc.stdout.readline().strip() == 'spinning'
     for proc in procs:
@@ -87,10 +87,10 @@ def test_a_second_sigint_during_shutdown_changes_nothing(ros_domain):
 
 
 @pytest.mark.parametrize('ticks', [5, 10_000])
-def test_the_finish_hook_runs_once_whatever_ends_the_run(ros_domain, ticks):
+def test_the_finish_hook_runs_once_whatever_ends_the_run(ros_domain, ticks, processes):
     # done() ends the run (5 ticks), or a SIGTERM does (10 000 ticks are never reached)
-    proc = subprocess.Popen([sys.executable, '-c', FINISHING, str(ticks)], env=ros_env(ros_domain),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = processes.popen([sys.executable, '-c', FINISHING, str(ticks)], env=ros_env(ros_domain),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == 'spinning'
     if ticks > 5:
         time.sleep(0.3)

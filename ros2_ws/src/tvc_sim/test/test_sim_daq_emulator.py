@@ -1,7 +1,6 @@
 """DAQ emulator on a real pty: frames, command execution against the planner's motion, faults."""
 
 import os
-import subprocess
 import sys
 import time
 
@@ -233,12 +232,12 @@ def read_frames_until(port, n, timeout=3.0):
     return len(got) >= n
 
 
-def test_command_line_prints_the_path_and_rejects_bad_arguments(tmp_path):
+def test_command_line_prints_the_path_and_rejects_bad_arguments(tmp_path, processes):
     link = str(tmp_path / 'daq')
-    proc = subprocess.run([sys.executable, '-m', 'tvc_sim.daq_emulator', '--link', link,
-                           '--duration', '0.3'], capture_output=True, text=True, timeout=30)
+    proc = processes.run([sys.executable, '-m', 'tvc_sim.daq_emulator', '--link', link,
+                          '--duration', '0.3'], capture_output=True, text=True, timeout=30)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith('DAQ emulator on /dev/pts/') and f'(link {link})' in proc.stdout
-    bad = subprocess.run([sys.executable, '-m', 'tvc_sim.daq_emulator', '--drop-probability', '2'],
-                         capture_output=True, text=True, timeout=30)
+    bad = processes.run([sys.executable, '-m', 'tvc_sim.daq_emulator', '--drop-probability', '2'],
+                        capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and 'drop_probability' in bad.stderr

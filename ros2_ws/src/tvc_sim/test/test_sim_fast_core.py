@@ -2,7 +2,6 @@
 
 import math
 import os
-import subprocess
 import sys
 
 import numpy as np
@@ -76,7 +75,7 @@ def test_compiled_terms_match_the_dynamics(joint):
                                                                 rel=1e-12, abs=1e-12)
 
 
-def test_falls_back_to_python_without_a_compiler(tmp_path):
+def test_falls_back_to_python_without_a_compiler(tmp_path, processes):
     """No C compiler and no cached library: the model runs on the Python step."""
     code = ('import numpy as np\n'
             'from tvc_model.params import load_platform\n'
@@ -91,7 +90,7 @@ def test_falls_back_to_python_without_a_compiler(tmp_path):
             '    print("fallback ok")\n')
     env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path), CC=str(tmp_path / 'no-such-cc'),
                TMPDIR=str(tmp_path))
-    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
-                         timeout=60)
+    out = processes.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                        timeout=60)
     assert out.returncode == 0, out.stderr
     assert 'fallback ok' in out.stdout

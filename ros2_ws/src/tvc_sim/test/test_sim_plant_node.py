@@ -198,17 +198,32 @@ def test_realtime_watchdog_nulls_the_valves_when_the_controller_stops(node_facto
 def test_realtime_late_tick_steps_every_period_due(node_factory, executor):
     # An overloaded machine: the executor does not run for ten periods.  The next tick steps all of
     # them, so the sensor stamps keep up with the node clock instead of falling behind it for good.
+    # Each tick is recorded with the node-clock time the node read, so what a loaded host adds after
+    # the tick (delivering the set to this test, waking the test up) is not counted against it.
     rig = Rig(node_factory, executor, mode='realtime')
-    assert rig.spin_until(lambda: len(rig.truth) >= 5, timeout=10.0)
     plant = rig.plant
-    steps, n = plant.run.stats['steps'], len(rig.truth)
+    ticks = []                                   # per tick: node time (ns), periods stepped, stamp (ns)
+    due = plant.realtime.due
+
+    def recorded_due(now_ns: int) -> int:
+        d = due(now_ns)
+        ticks.append((now_ns, d, plant.realtime.origin_ns + plant.run.t_ns(plant.run.step + d)))
+        return d
+
+    plant.realtime.due = recorded_due
+    assert rig.spin_until(lambda: len(ticks) >= 5, timeout=10.0)
+    before, overrun = len(ticks), plant.run.stats['overrun']
     time.sleep(10 * PERIOD)
-    assert rig.spin_until(lambda: len(rig.truth) > n, timeout=5.0)
-    late = rig.truth[n]
-    now = plant.get_clock().now().nanoseconds
-    assert now - _ns(late.header.stamp) < 2 * PERIOD * 1e9
-    assert plant.run.stats['overrun'] >= 8 and plant.run.stats['steps'] - steps >= 9
-    assert _ns(late.header.stamp) - _ns(rig.truth[n - 1].header.stamp) >= 9 * PERIOD * 1e9
+    assert rig.spin_until(lambda: len(ticks) > before, timeout=5.0)
+    now_ns, stepped, stamp = ticks[before]
+    print(f'the late tick stepped {stepped} periods, {now_ns - stamp} ns after its set\'s stamp')
+    # ten periods asleep: at least nine due (the tick before the sleep may have stepped early)
+    assert stepped >= 9 and plant.run.stats['overrun'] - overrun >= 8
+    assert 0 <= now_ns - stamp < PERIOD * 1e9            # the stamp caught up with the node clock
+    # that set went out with that stamp, right after the last set before the sleep
+    assert rig.spin_until(lambda: stamp in {_ns(m.header.stamp) for m in rig.truth}, timeout=5.0)
+    stamps = [_ns(m.header.stamp) for m in rig.truth]
+    assert stamps[stamps.index(stamp) - 1] == ticks[before - 1][2] == stamp - stepped * plant.run.period_ns
 
 
 def _ns(stamp) -> int:

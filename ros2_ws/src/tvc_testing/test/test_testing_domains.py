@@ -13,9 +13,9 @@ _CHILD = (
 )
 
 
-def test_a_domain_held_by_another_process_is_skipped():
-    child = subprocess.Popen([sys.executable, '-c', _CHILD], stdin=subprocess.PIPE,
-                             stdout=subprocess.PIPE, text=True)
+def test_a_domain_held_by_another_process_is_skipped(processes):
+    child = processes.popen([sys.executable, '-c', _CHILD], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
     try:
         theirs = {int(d) for d in child.stdout.readline().split()}
         assert len(theirs) == 5

@@ -18,6 +18,10 @@ node_factory
     context and destroys them afterwards.
 executor
     A SingleThreadedExecutor in the test's context.
+processes
+    ``processes.popen(args, **kwargs)`` starts a process leading its own
+    process group; the finalizer ends every such group (SIGTERM, then SIGKILL),
+    however the test ended (:mod:`tvc_testing.processes`).
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+
+from tvc_testing.processes import Processes
 
 # Domain ids 0-101 map to unprivileged UDP ports on Linux (ROS 2 docs, "The
 # ROS_DOMAIN_ID"); 0 is the default everyone uses, so tests take 1-101.
@@ -90,6 +96,15 @@ def ros_env(domain_id: int, base: dict | None = None) -> dict:
 @pytest.fixture
 def ros_domain() -> int:
     return next_domain_id()
+
+
+@pytest.fixture
+def processes() -> Iterator[Processes]:
+    started = Processes()
+    try:
+        yield started
+    finally:
+        started.end_all()
 
 
 @pytest.fixture
