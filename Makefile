@@ -13,8 +13,12 @@ setup:
 lint: setup
 	@$(ENV) ruff check .
 
+# Two pytest-xdist workers (the CI machine's 2 cores; the suite mostly waits on processes and DDS);
+# the wall-clock tests share the group `realtime`, run one after the other by one worker.
+# TEST_WORKERS=0 runs the suite in this process.
+TEST_WORKERS ?= 2
 test: lint
-	@$(ENV) python -m pytest $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 # The suite beside two CPU-bound processes (a busy CI machine); LOAD_PROCESSES=n for another count.
 test-loaded: setup

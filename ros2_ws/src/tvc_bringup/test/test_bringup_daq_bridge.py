@@ -24,6 +24,9 @@ from tvc_daq_bridge import protocol as p
 from tvc_sim.daq_emulator import DaqEmulator
 from tvc_daq_bridge.serial_node import STAMP_MEMORY, SerialBridgeNode
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 PLATFORM = load_platform()
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 

@@ -28,6 +28,9 @@ from tvc_bringup.ament import find_executable, share_directory
 from tvc_testing.fixtures import next_domain_id, ros_env
 from tvc_testing.processes import run as run_in_group
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 NS = 'determinism'
 ARGS = ('joint:=homokinetic', 'attitude_source:=estimator', 'load:=load1', 'trajectory:=circle',
         'controller:=p', 'duration:=3.5', f'namespace:={NS}', 'mode:=lockstep', 'record:=true')

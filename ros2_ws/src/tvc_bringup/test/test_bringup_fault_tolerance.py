@@ -46,6 +46,9 @@ from tvc_interfaces.msg import GroundTruth, ValveCommand, ValveDemand
 from tvc_model.params import load_platform
 from tvc_testing.fixtures import ros_env, spin_for, spin_until
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 PERIOD = load_platform().daq.period          # s, 20 ms (sec. 5.3)
 PERIOD_NS = int(round(PERIOD * 1e9))
 NS = 'fault'

@@ -79,6 +79,9 @@ from tvc_bringup.ament import share_directory
 from tvc_bringup.graph import hardware_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 REFERENCE = Path(__file__).resolve().parents[4] / 'bags' / 'circle_gimbaled'
 PLATFORM = load_platform()
 RATE = PLATFORM.daq.rate                  # Hz, 50 (sec. 5.3)

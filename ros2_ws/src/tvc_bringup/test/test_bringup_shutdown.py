@@ -43,6 +43,9 @@ from tvc_bringup.graph import hardware_graph, simulation_graph
 from tvc_bringup.launcher import GRACE_SIGINT, Graph, parse_launch_arguments
 from tvc_testing.fixtures import ros_env, spin_until
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 ROUNDS = int(os.environ.get('TVC_SHUTDOWN_ROUNDS', '1'))   # the acceptance run: TVC_SHUTDOWN_ROUNDS=10
 SECOND_SIGNAL = 0.03          # s between the group's SIGINT and launch's
 START_WALL = 90.0             # s: generous limit for every node to come up on a loaded machine

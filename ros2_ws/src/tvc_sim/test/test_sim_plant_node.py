@@ -18,6 +18,9 @@ from tvc_model.stepper import SpoolMotion, StepperPlanner, trajectory_violations
 from tvc_sim.plant_node import PlantNode
 from tvc_testing.fixtures import spin_until
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 PLATFORM = load_platform()
 VALVE = PLATFORM.valve
 PERIOD = PLATFORM.daq.period
