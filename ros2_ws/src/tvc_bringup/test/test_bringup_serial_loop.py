@@ -227,6 +227,12 @@ def _run(directory: Path, domain: int, firmware: str) -> tuple[Path, EmulatorSta
     return bag, emu.stats, missed
 
 
+def _assert_link_accounted(last: dict[str, str], stats: EmulatorStats) -> None:
+    """A clean pty: no corruption; a gap only where the emulator, starved, skipped a sample instant."""
+    assert int(last['crc_errors']) == 0 and int(last['resyncs']) == 0, last
+    assert int(last['seq_gaps']) <= stats.samples_skipped + stats.frames_unsent, (last, stats)
+
+
 @pytest.mark.parametrize('firmware', ['python', 'c'])
 def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_domain, firmware):
     """With the emulator's Python firmware model, and with the C firmware library (tvc_daq_firmware)."""
@@ -244,6 +250,10 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         if missed <= MAX_MISSED and late_fraction <= MAX_LATE and stall <= MAX_STALL:
             break
     else:
+        # what holds whatever the host's timing: the link is clean and every gap accounted for, and
+        # the loop closed (the DAQ executed commands); only the tracking comparison needs the deadlines
+        _assert_link_accounted(reports[-1], stats)
+        assert stats.commands > 0 and int(reports[-1]['commands_forwarded']) > 0, (reports[-1], stats)
         pytest.skip(f'the host could not run the 50 Hz loop in real time in {ATTEMPTS} runs: the emulator missed '
                     f'{100 * missed:.1f} % (limit {100 * MAX_MISSED:.0f} %) of its sample instants, '
                     f'{100 * late_fraction:.0f} % (limit {100 * MAX_LATE:.0f} %) of the commands came late, '
@@ -292,9 +302,7 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
     # decodes them at that rate (median over its 1 s reports: one starved second does not count)
     assert abs(period(serial.t['attitude']) - 1.0 / RATE) < 1e-4
     assert abs(np.median(rates) - RATE) <= 0.1 * RATE, f'bridge frame rates {rates}'
-    # a clean pty: no corruption; a gap only where the emulator, starved, skipped a sample instant
-    assert int(last['crc_errors']) == 0 and int(last['resyncs']) == 0, last
-    assert gaps <= stats.samples_skipped + stats.frames_unsent, (gaps, stats)
+    _assert_link_accounted(last, stats)
     assert gaps <= 0.05 * int(last['frames']), f'{gaps} sequence gaps in {last["frames"]} frames'
     # the commands reached the DAQ: executed as profiles, few dropped for arriving after their period
     assert stats.commands >= 0.8 * RATE * WINDOW_S, stats

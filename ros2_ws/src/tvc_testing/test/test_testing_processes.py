@@ -61,9 +61,8 @@ def test_end_all_ends_the_whole_group(mode):
 
 def test_run_kills_the_group_on_timeout():
     with pytest.raises(subprocess.TimeoutExpired) as info:
-        run([sys.executable, '-c', _PARENT, 'polite'], timeout=3.0, capture_output=True, text=True)
-    grandchild = int(info.value.stdout.split()[0] if isinstance(info.value.stdout, str)
-                     else info.value.stdout.decode().split()[0])
+        run([sys.executable, '-c', _PARENT, 'polite'], timeout=5.0, capture_output=True, text=True)
+    grandchild = int(info.value.stdout.split()[0])       # what it printed before the kill, as subprocess.run
     assert _gone(grandchild)
 
 

@@ -105,9 +105,9 @@ def run(args: Sequence[str], *, timeout: float, input: str | bytes | None = None
     try:
         try:
             out, err = proc.communicate(input, timeout=timeout)
-        except subprocess.TimeoutExpired:
+        except subprocess.TimeoutExpired as exc:
             end_group(proc, grace=0.0, sig=signal.SIGKILL)
-            proc.communicate()
+            exc.stdout, exc.stderr = proc.communicate()
             raise
     finally:
         end_group(proc)
