@@ -248,6 +248,14 @@ def test_corrupted_stream_is_resynchronised(tmp_path, node_factory, executor):
         # every frame the emulator wrote intact came through: a corrupted one costs only itself
         with bridge._lock:
             received = {seq for seq, _ in bridge._stamps.values()}
+        # the emulator's thread records a frame as intact just after writing it: a starved thread may
+        # not have recorded the last one the bridge already read
+        def recorded() -> bool:
+            with emu._lock:
+                return max(received) in emu.written_intact
+        deadline = time.monotonic() + 5.0
+        while not recorded() and time.monotonic() < deadline:
+            time.sleep(0.01)
         with emu._lock:
             intact = {s for s in emu.written_intact if min(received) <= s <= max(received)}
         assert len(received) == STAMP_MEMORY and received == intact

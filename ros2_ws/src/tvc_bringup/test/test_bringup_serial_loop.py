@@ -240,7 +240,7 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         bag, stats, missed = _run(tmp_path / f'run{attempt}', ros_domain, firmware)
         reports = _bridge_diagnostics(bag)
         assert len(reports) >= 3, f'{len(reports)} bridge diagnostics in the bag'
-        late_fraction = _late(reports[-1]) / max(_late(reports[-1]) + int(reports[-1]['commands_forwarded']), 1)
+        late_fraction = _late(reports[-1]) / max(_late(reports[-1]) + int(reports[-1].get('commands_forwarded', 0)), 1)
         serial = load_series(bag, NAMESPACE)
         t_s, e_s, step_s = _window(serial)
         stall = _longest_stall(bag, serial, step_s + SETTLE_TIME, step_s + WINDOW_S)
@@ -251,9 +251,10 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
             break
     else:
         # what holds whatever the host's timing: the link is clean and every gap accounted for, and
-        # the loop closed (the DAQ executed commands); only the tracking comparison needs the deadlines
+        # the chain closed (the bridge got valve commands, if late: at load 20 every one may miss its
+        # 20 ms); only the tracking comparison needs the deadlines
         _assert_link_accounted(reports[-1], stats)
-        assert stats.commands > 0 and int(reports[-1]['commands_forwarded']) > 0, (reports[-1], stats)
+        assert int(reports[-1].get('commands_received', 0)) > 0, (reports[-1], stats)
         pytest.skip(f'the host could not run the 50 Hz loop in real time in {ATTEMPTS} runs: the emulator missed '
                     f'{100 * missed:.1f} % (limit {100 * MAX_MISSED:.0f} %) of its sample instants, '
                     f'{100 * late_fraction:.0f} % (limit {100 * MAX_LATE:.0f} %) of the commands came late, '
