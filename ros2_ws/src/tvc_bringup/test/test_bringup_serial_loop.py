@@ -52,8 +52,9 @@ fix (2): 10-18 deg max, 4-11 deg rms).  The wall-clock limits are
 generous timeouts only.  A run in which the host could not keep the loop's
 deadlines (the emulator missed more than MAX_MISSED of its sample instants, or
 more than MAX_LATE of the commands came after their period) says nothing about
-the loop's tracking: it is repeated once, then the test is skipped with the
-figures.
+the loop's tracking: it is repeated once, then the test checks what does not
+depend on the deadlines (a clean, fully accounted link, commands reaching the
+bridge) and skips the tracking comparison with the figures.
 """
 
 from __future__ import annotations
