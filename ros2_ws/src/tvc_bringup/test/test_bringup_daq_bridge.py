@@ -217,8 +217,13 @@ def test_disconnect_reconnect_sends_null_first_and_never_replays(rig, executor):
     n = len(got['lower'])
     assert spin_until(executor, lambda: bridge._link.connected and len(got['lower']) > n + 5,
                       timeout=10.0)
-    second = [f for conn, f in emu.received if conn == 2]
-    assert second and all(f.null for f in second)            # the null first, nothing replayed
+    def second() -> list:
+        """Valve frames the emulator read on the second connection (at its periods: a starved
+        emulator thread reads the bridge's first frame some periods after the bridge wrote it)."""
+        with emu._lock:
+            return [f for conn, f in emu.received if conn == 2]
+    assert spin_until(executor, lambda: second(), timeout=5.0)
+    assert all(f.null for f in second())                     # the null first, nothing replayed
     assert bridge._link.stats.opens == 2 and bridge._link.stats.disconnects == 1
     stamps = [stamp_ns(m) for m in got['lower']]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))   # monotonic across the reconnection

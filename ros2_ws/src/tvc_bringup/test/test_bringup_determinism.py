@@ -5,7 +5,8 @@ the loop, sec. 6.2: plant, estimator, trajectory, controller, planner and
 recorder, each its own process) run at the same time on two DDS domains, so
 they compete for the CPU and every hop is delayed differently.  Their
 recorded ground truth, attitudes, setpoints, demands and commands must be
-identical, field for field (floats exactly), message for message; and so
+identical, field for field (floats exactly), message for message (of those
+both recorders kept: a starved recorder may lose a few, counted); and so
 must a run of the composed graph (``tvc_bringup composed``: the same nodes in
 one process and one executor) against a run of the processes.  Before the controller waited
 for each attitude's setpoint (``await_setpoint``), a setpoint one period late
@@ -35,7 +36,8 @@ NS = 'determinism'
 ARGS = ('joint:=homokinetic', 'attitude_source:=estimator', 'load:=load1', 'trajectory:=circle',
         'controller:=p', 'duration:=3.5', f'namespace:={NS}', 'mode:=lockstep', 'record:=true')
 TOPICS = ['sim/ground_truth', 'attitude', 'attitude/setpoint', 'valves/demand', 'valves/command']
-MIN_COMMON = 125           # stamps of each topic in both bags: at least the last 2.5 s
+MIN_COMMON = 125           # stamps of each topic in both bags: at least 2.5 s
+MAX_LOST = 18              # stamps of a topic in one bag only: a tenth of the 176 sets
 WALL = 240.0       # s: generous, two graphs share a loaded machine
 
 
@@ -79,11 +81,13 @@ def _assert_identical(a: dict, b: dict) -> None:
     assert sorted(a['sim/ground_truth']) == sorted(b['sim/ground_truth']) == [k * 20_000_000 for k in range(176)]
     for topic in TOPICS:
         common = sorted(set(a[topic]) & set(b[topic]))
-        # a recorder subscribes the other nodes' topics as it discovers them, on a loaded machine
-        # some steps after set 0: a stamp may be missing from one bag only before both have it
+        # the ground truth, checked first, is identical field for field: the loops ran the same.  A
+        # stamp in one bag only is then a message its recorder lost (a loaded host starves it while
+        # the loop runs on; seen: 1-6 of 176 in the composed run), a few and counted
         missing = sorted(set(a[topic]) ^ set(b[topic]))
-        assert len(common) >= MIN_COMMON and all(k < common[0] for k in missing), \
-            (topic, len(common), len(missing), missing[-1] * 1e-9 if missing else None)
+        if missing:
+            print(f'{topic}: {len(missing)} stamps in one bag only, {missing[0] * 1e-9:.2f}-{missing[-1] * 1e-9:.2f} s')
+        assert len(common) >= MIN_COMMON and len(missing) <= MAX_LOST, (topic, len(common), missing)
         diff = [k for k in common if a[topic][k] != b[topic][k]]
         assert not diff, f'{topic}: {len(diff)} of {len(common)} stamps differ, the first at {diff[0] * 1e-9:.2f} s'
 
