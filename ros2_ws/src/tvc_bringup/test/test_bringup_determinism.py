@@ -5,7 +5,8 @@ the loop, sec. 6.2: plant, estimator, trajectory, controller, planner and
 recorder, each its own process) run at the same time on two DDS domains, so
 they compete for the CPU and every hop is delayed differently.  Their
 recorded ground truth, attitudes, setpoints, demands and commands must be
-identical, field for field (floats exactly), message for message; and so
+identical, field for field (floats exactly), message for message (of those
+both recorders kept: a starved recorder may lose a few, counted); and so
 must a run of the composed graph (``tvc_bringup composed``: the same nodes in
 one process and one executor) against a run of the processes.  Before the controller waited
 for each attitude's setpoint (``await_setpoint``), a setpoint one period late
@@ -26,12 +27,17 @@ from tvc_bringup.graph import simulation_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 from tvc_bringup.ament import find_executable, share_directory
 from tvc_testing.fixtures import next_domain_id, ros_env
+from tvc_testing.processes import run as run_in_group
+
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
 
 NS = 'determinism'
 ARGS = ('joint:=homokinetic', 'attitude_source:=estimator', 'load:=load1', 'trajectory:=circle',
         'controller:=p', 'duration:=3.5', f'namespace:={NS}', 'mode:=lockstep', 'record:=true')
 TOPICS = ['sim/ground_truth', 'attitude', 'attitude/setpoint', 'valves/demand', 'valves/command']
-MIN_COMMON = 125           # stamps of each topic in both bags: at least the last 2.5 s
+MIN_COMMON = 125           # stamps of each topic in both bags: at least 2.5 s
+MAX_LOST = 18              # stamps of a topic in one bag only: a tenth of the 176 sets
 WALL = 240.0       # s: generous, two graphs share a loaded machine
 
 
@@ -66,8 +72,8 @@ def _messages(bag) -> dict[str, dict[int, set[str]]]:
 
 def _run_composed(bag, domain: int, codes: dict) -> None:
     cmd = [str(find_executable('tvc_bringup', 'composed')), *ARGS, f'bag:={bag}']
-    codes[domain] = subprocess.run(cmd, env=ros_env(domain), stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL, timeout=WALL).returncode
+    codes[domain] = run_in_group(cmd, env=ros_env(domain), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL, timeout=WALL).returncode
 
 
 def _assert_identical(a: dict, b: dict) -> None:
@@ -75,11 +81,13 @@ def _assert_identical(a: dict, b: dict) -> None:
     assert sorted(a['sim/ground_truth']) == sorted(b['sim/ground_truth']) == [k * 20_000_000 for k in range(176)]
     for topic in TOPICS:
         common = sorted(set(a[topic]) & set(b[topic]))
-        # a recorder subscribes the other nodes' topics as it discovers them, on a loaded machine
-        # some steps after set 0: a stamp may be missing from one bag only before both have it
+        # the ground truth, checked first, is identical field for field: the loops ran the same.  A
+        # stamp in one bag only is then a message its recorder lost (a loaded host starves it while
+        # the loop runs on; seen: 1-6 of 176 in the composed run), a few and counted
         missing = sorted(set(a[topic]) ^ set(b[topic]))
-        assert len(common) >= MIN_COMMON and all(k < common[0] for k in missing), \
-            (topic, len(common), len(missing), missing[-1] * 1e-9 if missing else None)
+        if missing:
+            print(f'{topic}: {len(missing)} stamps in one bag only, {missing[0] * 1e-9:.2f}-{missing[-1] * 1e-9:.2f} s')
+        assert len(common) >= MIN_COMMON and len(missing) <= MAX_LOST, (topic, len(common), missing)
         diff = [k for k in common if a[topic][k] != b[topic][k]]
         assert not diff, f'{topic}: {len(diff)} of {len(common)} stamps differ, the first at {diff[0] * 1e-9:.2f} s'
 

@@ -52,8 +52,9 @@ fix (2): 10-18 deg max, 4-11 deg rms).  The wall-clock limits are
 generous timeouts only.  A run in which the host could not keep the loop's
 deadlines (the emulator missed more than MAX_MISSED of its sample instants, or
 more than MAX_LATE of the commands came after their period) says nothing about
-the loop's tracking: it is repeated once, then the test is skipped with the
-figures.
+the loop's tracking: it is repeated once, then the test checks what does not
+depend on the deadlines (a clean, fully accounted link, commands reaching the
+bridge) and skips the tracking comparison with the figures.
 """
 
 from __future__ import annotations
@@ -79,6 +80,9 @@ from tvc_testing.fixtures import ros_env
 from tvc_bringup.ament import share_directory
 from tvc_bringup.graph import hardware_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
+
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
 
 REFERENCE = Path(__file__).resolve().parents[4] / 'bags' / 'circle_gimbaled'
 PLATFORM = load_platform()
@@ -227,6 +231,12 @@ def _run(directory: Path, domain: int, firmware: str) -> tuple[Path, EmulatorSta
     return bag, emu.stats, missed
 
 
+def _assert_link_accounted(last: dict[str, str], stats: EmulatorStats) -> None:
+    """A clean pty: no corruption; a gap only where the emulator, starved, skipped a sample instant."""
+    assert int(last['crc_errors']) == 0 and int(last['resyncs']) == 0, last
+    assert int(last['seq_gaps']) <= stats.samples_skipped + stats.frames_unsent, (last, stats)
+
+
 @pytest.mark.parametrize('firmware', ['python', 'c'])
 def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_domain, firmware):
     """With the emulator's Python firmware model, and with the C firmware library (tvc_daq_firmware)."""
@@ -234,7 +244,7 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         bag, stats, missed = _run(tmp_path / f'run{attempt}', ros_domain, firmware)
         reports = _bridge_diagnostics(bag)
         assert len(reports) >= 3, f'{len(reports)} bridge diagnostics in the bag'
-        late_fraction = _late(reports[-1]) / max(_late(reports[-1]) + int(reports[-1]['commands_forwarded']), 1)
+        late_fraction = _late(reports[-1]) / max(_late(reports[-1]) + int(reports[-1].get('commands_forwarded', 0)), 1)
         serial = load_series(bag, NAMESPACE)
         t_s, e_s, step_s = _window(serial)
         stall = _longest_stall(bag, serial, step_s + SETTLE_TIME, step_s + WINDOW_S)
@@ -244,6 +254,11 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
         if missed <= MAX_MISSED and late_fraction <= MAX_LATE and stall <= MAX_STALL:
             break
     else:
+        # what holds whatever the host's timing: the link is clean and every gap accounted for, and
+        # the chain closed (the bridge got valve commands, if late: at load 20 every one may miss its
+        # 20 ms); only the tracking comparison needs the deadlines
+        _assert_link_accounted(reports[-1], stats)
+        assert int(reports[-1].get('commands_received', 0)) > 0, (reports[-1], stats)
         pytest.skip(f'the host could not run the 50 Hz loop in real time in {ATTEMPTS} runs: the emulator missed '
                     f'{100 * missed:.1f} % (limit {100 * MAX_MISSED:.0f} %) of its sample instants, '
                     f'{100 * late_fraction:.0f} % (limit {100 * MAX_LATE:.0f} %) of the commands came late, '
@@ -292,9 +307,7 @@ def test_serial_loop_tracks_the_circle_like_the_direct_simulation(tmp_path, ros_
     # decodes them at that rate (median over its 1 s reports: one starved second does not count)
     assert abs(period(serial.t['attitude']) - 1.0 / RATE) < 1e-4
     assert abs(np.median(rates) - RATE) <= 0.1 * RATE, f'bridge frame rates {rates}'
-    # a clean pty: no corruption; a gap only where the emulator, starved, skipped a sample instant
-    assert int(last['crc_errors']) == 0 and int(last['resyncs']) == 0, last
-    assert gaps <= stats.samples_skipped + stats.frames_unsent, (gaps, stats)
+    _assert_link_accounted(last, stats)
     assert gaps <= 0.05 * int(last['frames']), f'{gaps} sequence gaps in {last["frames"]} frames'
     # the commands reached the DAQ: executed as profiles, few dropped for arriving after their period
     assert stats.commands >= 0.8 * RATE * WINDOW_S, stats

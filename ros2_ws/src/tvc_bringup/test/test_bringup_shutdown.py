@@ -44,6 +44,9 @@ from tvc_bringup.launcher import GRACE_SIGINT, Graph, parse_launch_arguments
 from tvc_runtime.authentication import create_keys
 from tvc_testing.fixtures import ros_env, spin_until
 
+# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
+pytestmark = pytest.mark.xdist_group('realtime')
+
 ROUNDS = int(os.environ.get('TVC_SHUTDOWN_ROUNDS', '1'))   # the acceptance run: TVC_SHUTDOWN_ROUNDS=10
 SECOND_SIGNAL = 0.03          # s between the group's SIGINT and launch's
 START_WALL = 90.0             # s: generous limit for every node to come up on a loaded machine
@@ -111,16 +114,15 @@ def _assert_clean(name: str, proc: subprocess.Popen, output: list[str], start: f
 
 @pytest.mark.parametrize('signals', [(signal.SIGINT, signal.SIGINT)] * ROUNDS + [(signal.SIGTERM, signal.SIGINT)],
                          ids=[f'sigint-sigint-{k}' for k in range(ROUNDS)] + ['sigterm-sigint'])
-def test_every_executable_ends_cleanly_on_a_repeated_signal(ros_domain, tmp_path, signals):
+def test_every_executable_ends_cleanly_on_a_repeated_signal(ros_domain, tmp_path, signals, processes):
     env = ros_env(ros_domain)
     ctx, probe, executor = _probe(ros_domain)
     procs, outputs, threads = {}, {}, []
     try:
         for exe, (pkg, args, _) in EXECUTABLES.items():
             args = [a.format(tmp=tmp_path, round=0) for a in args]
-            procs[exe] = subprocess.Popen([str(find_executable(pkg, exe)), *args], env=env,
-                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                          start_new_session=True)
+            procs[exe] = processes.popen([str(find_executable(pkg, exe)), *args], env=env,
+                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             outputs[exe] = []
             threads.append(_collect(procs[exe], outputs[exe]))
         _wait_for_nodes(probe, executor, {n for _, _, n in EXECUTABLES.values()})
@@ -129,29 +131,25 @@ def test_every_executable_ends_cleanly_on_a_repeated_signal(ros_domain, tmp_path
         for exe, proc in procs.items():
             _assert_clean(exe, proc, outputs[exe], start)
     finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
 
 
-def _hardware_port(tmp_path, env):
+def _hardware_port(processes, tmp_path, env):
     link = str(tmp_path / 'daq')
-    emu = subprocess.Popen([str(find_executable('tvc_sim', 'emulator')), '--link', link], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    emu = processes.popen([str(find_executable('tvc_sim', 'emulator')), '--link', link], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert 'DAQ emulator on' in emu.stdout.readline()
     return emu, link
 
 
 @pytest.mark.parametrize('kind', ['sim', 'hardware'])
-def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kind):
+def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kind, processes):
     env = ros_env(ros_domain)
     extra, emu = [], None
     if kind == 'hardware':
-        emu, link = _hardware_port(tmp_path, env)
+        emu, link = _hardware_port(processes, tmp_path, env)
         create_keys(tmp_path / 'keys')                      # the hardware graph authenticates by default
         extra = [f'port:={link}', f'key_dir:={tmp_path / "keys"}']
     else:
@@ -179,15 +177,12 @@ def test_the_graph_ends_cleanly_under_launch_semantics(ros_domain, tmp_path, kin
         assert 'Traceback' not in text, text[-3000:]
     finally:
         graph.shutdown()
-        if emu is not None and emu.poll() is None:
-            emu.kill()
-            emu.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
 
 
-def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path):
+def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path, processes):
     env = ros_env(ros_domain)
     ctx, probe, executor = _probe(ros_domain)
     procs, outputs = {}, {}
@@ -195,9 +190,8 @@ def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path):
         for exe in ('graph', 'composed'):
             args = (['sim'] if exe == 'graph' else []) + \
                 ['mode:=realtime', 'duration:=0', f'namespace:={exe}', 'record:=true', f'bag:={tmp_path / exe}']
-            procs[exe] = subprocess.Popen([str(find_executable('tvc_bringup', exe)), *args], env=env,
-                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                          start_new_session=True)
+            procs[exe] = processes.popen([str(find_executable('tvc_bringup', exe)), *args], env=env,
+                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             outputs[exe] = []
             _collect(procs[exe], outputs[exe])
 
@@ -213,21 +207,16 @@ def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path):
             _assert_clean(exe, proc, outputs[exe], start, wall=EXIT_WALL + GRACE_SIGINT)
             assert (tmp_path / exe / 'metadata.yaml').exists(), f'{exe}: the bag was not finalized'
     finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
 
 
-def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, tmp_path):
+def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, tmp_path, processes):
     env = ros_env(ros_domain)
-    emu, link = _hardware_port(tmp_path, env)
-    bridge = subprocess.Popen([str(find_executable('tvc_daq_bridge', 'serial')), '--ros-args', '-p', f'port:={link}'],
-                              env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              start_new_session=True)
+    emu, link = _hardware_port(processes, tmp_path, env)
+    bridge = processes.popen([str(find_executable('tvc_daq_bridge', 'serial')), '--ros-args', '-p', f'port:={link}'],
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out: list[str] = []
     _collect(bridge, out)
     ctx, probe, executor = _probe(ros_domain)
@@ -245,10 +234,6 @@ def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, t
         nulls = int(report.split(' null')[0].rsplit('(', 1)[1])
         assert nulls >= 2, report       # one when the port opened, one at the shutdown (no planner runs)
     finally:
-        for p in (bridge, emu):
-            if p.poll() is None:
-                p.kill()
-                p.wait()
         executor.shutdown()
         probe.destroy_node()
         ctx.try_shutdown()
