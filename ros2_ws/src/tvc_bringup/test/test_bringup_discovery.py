@@ -17,7 +17,6 @@ default transports does in both.
 from __future__ import annotations
 
 import socket
-import subprocess
 import sys
 import textwrap
 
@@ -92,7 +91,7 @@ _OBSERVER = textwrap.dedent('''
 ''')
 
 
-def test_a_machine_on_the_subnet_that_names_this_host_cannot_discover_the_graph(tmp_path):
+def test_a_machine_on_the_subnet_that_names_this_host_cannot_discover_the_graph(tmp_path, processes):
     addr = _own_address()
     if addr is None:
         pytest.skip('no non-loopback IPv4 address to stand for a machine on the subnet')
@@ -122,8 +121,8 @@ def test_a_machine_on_the_subnet_that_names_this_host_cannot_discover_the_graph(
         env = ros_env(local_domain)
         env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET', ROS_STATIC_PEERS=addr,
                    FASTRTPS_DEFAULT_PROFILES_FILE=str(profile))
-        out = subprocess.run([sys.executable, '-c', _OBSERVER, str(local_domain), str(subnet_domain)], env=env,
-                             capture_output=True, text=True, timeout=60)
+        out = processes.run([sys.executable, '-c', _OBSERVER, str(local_domain), str(subnet_domain)], env=env,
+                            capture_output=True, text=True, timeout=60)
         seen = dict(item.split(':') for item in out.stdout.split())
         assert seen == {str(subnet_domain): '1', str(local_domain): '0'}, (out.stdout, out.stderr[-2000:])
     finally:

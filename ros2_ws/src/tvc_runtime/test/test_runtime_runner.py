@@ -103,18 +103,18 @@ def test_the_finish_hook_runs_once_whatever_ends_the_run(ros_domain, ticks, proc
     assert (n >= 5) if ticks == 5 else (5 < n < ticks), out
 
 
-def test_an_unknown_executor_exits_2_with_the_reason(ros_domain):
+def test_an_unknown_executor_exits_2_with_the_reason(ros_domain, processes):
     env = dict(ros_env(ros_domain), TVC_EXECUTOR='threads')
-    proc = subprocess.run([sys.executable, '-c', NODE], env=env, capture_output=True, text=True, timeout=60)
+    proc = processes.run([sys.executable, '-c', NODE], env=env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "probe: unknown executor 'threads'" in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize('kind', ['events', 'single'])
-def test_callback_stats_time_every_call_on_either_executor(ros_domain, tmp_path, kind):
+def test_callback_stats_time_every_call_on_either_executor(ros_domain, tmp_path, kind, processes):
     # TVC_CALLBACK_STATS: one CPU time per timer call, written when the node ends
     env = dict(ros_env(ros_domain), TVC_EXECUTOR=kind, TVC_CALLBACK_STATS=str(tmp_path))
-    proc = subprocess.run([sys.executable, '-c', FINISHING, '20'], env=env, capture_output=True, text=True,
-                          timeout=60)
+    proc = processes.run([sys.executable, '-c', FINISHING, '20'], env=env, capture_output=True, text=True,
+                         timeout=60)
     assert proc.returncode == 0 and 'Traceback' not in proc.stderr, proc.stderr
     ticks = int(proc.stdout.split('finished after ')[1].split()[0])
     stats = callback_stats.load(tmp_path)
