@@ -11,21 +11,25 @@ As in the BROAD evaluation the error counts on the ``movement`` samples only.
 Both filters get exactly the same samples: each trial decimated by 6 to
 47.6 Hz (block means of the gyro and the accelerometer over the 6 raw samples,
 i.e. the mean rate over each output interval; the reference at the block's last
-sample).  ``tvc`` is :class:`tvc_estimation.estimator.AttitudeEstimator` with
-``filter='inclination'`` (its own 2 s rest calibration of the gyro bias), fed
-sample by sample; ``vqf`` is ``vqf.VQF`` (6D, default parameters), fed the
-same arrays.
+sample).  ``tvc`` is :class:`tvc_estimation.estimator.AttitudeEstimator`
+(its own 2 s rest calibration of the gyro bias), fed sample by sample, with
+``filter='inclination'`` (in-sample lines at its defaults) and
+``filter='inertial'`` (:mod:`tvc_estimation.inertial_inclination`: VQF's
+structure with a coning-corrected strapdown and bias tracking at rest and in
+motion); ``vqf`` is ``vqf.VQF`` (6D, default parameters; the PyPI package
+``vqf`` 2.1.2, the authors' C++ core), fed the same arrays.
 
 The accelerometer range of the estimator is set to BROAD's IMU (+-16 g) in a
 copy of the platform, so that the MPU-6050's +-2 g saturation check does not
 reject BROAD's fast trials.
 
 Held-out figures (leave-one-out, :func:`tvc_estimation.holdout.leave_one_out`):
-the inclination filter's correction gain is chosen from :data:`KP_GRID` on five
-trials and scored on the sixth, for each trial, at the decimated 47.6 Hz and at
-the native 285.7 Hz (block size 1: the raw samples), beside VQF on the same
-samples.  The trials' figures at the default gains are in-sample (the defaults
-were tuned on these six trials).
+the ``inertial`` filter's gains (low-pass time constant and motion bias gain)
+are chosen from :data:`INERTIAL_GRID` on five trials and scored on the sixth,
+for each trial, at the decimated 47.6 Hz and at the native 285.7 Hz (block
+size 1: the raw samples), beside VQF on the same samples.  The trials'
+figures at the default gains are in-sample (the defaults were tuned on these
+six trials).
 
 Run: ``python ros2_ws/src/tvc_estimation/bench/bench_estimation_broad.py [data_dir] [--native]``
 (``--native`` adds the 285.7 Hz held-out figures: six times the samples).
@@ -35,6 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -45,11 +50,15 @@ from tvc_estimation.estimator import AttitudeEstimator, EstimatorConfig
 from tvc_estimation.holdout import leave_one_out
 from tvc_model.params import load_platform
 
-DATA_DIR = Path(__file__).resolve().parents[5] / 'shared' / 'data' / 'broad'
+#: The shared BROAD trials: ``shared/data/broad`` beside the checkout (main or a worktree of it).
+DATA_DIR = next((p / 'shared' / 'data' / 'broad' for p in Path(__file__).resolve().parents
+                 if (p / 'shared' / 'data' / 'broad').is_dir()), Path('shared/data/broad'))
 DECIMATION = 6
 BROAD_ACCEL_RANGE = 16 * 9.81     # m/s^2, the BROAD IMU's range (myon aktos-t, +-16 g)
-#: Correction gains (1/s) the leave-one-out protocol chooses from (the default 0.7 and either side).
-KP_GRID = (0.5, 0.7, 1.0)
+#: (inertial_tau s, inertial_ki 1/s) the leave-one-out protocol chooses from: VQF's 3 s and two
+#: slower low-passes, the bias tracked at rest (in motion, ki = 0.02 /s, it raised the 47.6 Hz
+#: in-sample mean from 0.562 to 0.573 deg).
+INERTIAL_GRID = ((3.0, 0.0), (3.5, 0.0), (4.0, 0.0))
 
 
 def decimate(trial: dict, factor: int = DECIMATION) -> dict:
@@ -77,9 +86,9 @@ def inclination_rmse(up_est: np.ndarray, quat_ref: np.ndarray, mask: np.ndarray)
     return float(np.degrees(np.sqrt(np.mean(np.arccos(cos) ** 2))))
 
 
-def run_tvc(d: dict, platform, **gains: float) -> np.ndarray:
-    """Up direction in S after every sample (rows), from the inclination filter (``inclination_*`` gains)."""
-    est = AttitudeEstimator(platform, EstimatorConfig(filter='inclination', **gains))
+def run_tvc(d: dict, platform, kind: str = 'inclination', **gains: float) -> np.ndarray:
+    """Up direction in S after every sample (rows), from the estimator's ``kind`` filter and ``gains``."""
+    est = AttitudeEstimator(platform, EstimatorConfig(filter=kind, **gains))
     up = np.empty_like(d['acc'])
     for k in range(len(up)):
         e = est.update(k * d['ts'], d['gyr'][k], d['acc'][k])
@@ -97,8 +106,9 @@ def run_vqf(d: dict) -> np.ndarray:
 def held_out(trials: dict[str, dict], factor: int, platform, rate: str) -> None:
     """Print the leave-one-out held-out RMSE of each trial at ``rate`` beside VQF, and their means."""
     data = {name: decimate(t, factor) for name, t in trials.items()}
-    scores = {kp: {name: inclination_rmse(run_tvc(d, platform, inclination_kp=kp), d['quat'], d['movement'])
-                   for name, d in data.items()} for kp in KP_GRID}
+    scores = {(tau, ki): {name: inclination_rmse(run_tvc(d, platform, 'inertial', inertial_tau=tau,
+                                                         inertial_ki=ki), d['quat'], d['movement'])
+                          for name, d in data.items()} for tau, ki in INERTIAL_GRID}
     tvc, ref = [], []
     for fold in leave_one_out(scores):
         d = data[fold.trial]
@@ -106,7 +116,8 @@ def held_out(trials: dict[str, dict], factor: int, platform, rate: str) -> None:
         tvc.append(fold.held_out_score)
         ref.append(vqf_rmse)
         print(f'broad_{rate}_{fold.trial}_tvc_heldout_incl_rmse: {fold.held_out_score:.3f} deg '
-              f'(kp {fold.candidate} chosen on the other {len(fold.tuned_on)})')
+              f'(tau {fold.candidate[0]} s, ki {fold.candidate[1]} /s '
+              f'chosen on the other {len(fold.tuned_on)})')
         print(f'broad_{rate}_{fold.trial}_vqf_incl_rmse: {vqf_rmse:.3f} deg')
     print(f'broad_{rate}_mean_tvc_heldout_incl_rmse: {np.mean(tvc):.3f} deg')
     print(f'broad_{rate}_mean_vqf_incl_rmse: {np.mean(ref):.3f} deg')
@@ -135,6 +146,7 @@ def main(argv: list[str]) -> int:
         print(f'broad_{name}_vqf_incl_rmse: {ref:.3f} deg')
     print(f'broad_mean_tvc_incl_rmse: {np.mean(tvc_all):.3f} deg')
     print(f'broad_mean_vqf_incl_rmse: {np.mean(vqf_all):.3f} deg')
+    print(f'broad_vqf_version: {version("vqf")}')
     held_out(trials, DECIMATION, platform, '47hz')
     if native:
         held_out(trials, 1, platform, '286hz')

@@ -39,11 +39,13 @@ from tvc_runtime.repeats import LastAnswer
 
 from .calibration import CalibrationLimits, CalibrationResult, RestCalibrator
 from .filters import FILTERS, ComplementaryFilter, InclinationFilter, MahonyFilter
+from .inertial_inclination import InertialInclinationFilter
 
 IMUS = ('lower', 'upper')
 # Tuning values that may change while running.
 TUNABLE = ('weight', 'mahony_kp', 'mahony_ki', 'accel_gate', 'innovation_scale', 'recovery_time',
-           'inclination_kp', 'inclination_ki', 'inclination_tau', 'gap_periods')
+           'inclination_kp', 'inclination_ki', 'inclination_tau', 'inertial_tau', 'inertial_ki',
+           'gap_periods')
 _PERIOD_HISTORY = 25
 
 
@@ -56,7 +58,9 @@ class EstimatorConfig:
     filter : str
         ``complementary`` (thesis, sec. 5.4), ``mahony`` (bias tracking,
         lever-arm compensation, acceleration gating; on the joint) or
-        ``inclination`` (the same filter, unconstrained, for free motion).
+        ``inclination`` (the same filter, unconstrained, for free motion) or
+        ``inertial`` (free motion, VQF-structured with coning correction:
+        :mod:`.inertial_inclination`).
     joint : str
         ``gimbaled`` or ``homokinetic`` (ignored by ``inclination``).
     imu : str
@@ -75,6 +79,10 @@ class EstimatorConfig:
         Gains of the ``inclination`` filter, 1/s and 1/s^2.
     inclination_tau : float
         Time constant of its accelerometer low-pass in the inertial frame, s.
+    inertial_tau : float
+        Time constant of the ``inertial`` filter's Butterworth low-pass, s.
+    inertial_ki : float
+        Its motion bias-tracking gain, 1/s.
     gap_periods : float
         A step longer than this many nominal periods is a gap.
     calibration : CalibrationLimits
@@ -85,7 +93,7 @@ class EstimatorConfig:
     joint: str = DEFAULT_JOINT
     imu: str = 'lower'
     weight: float = 0.98
-    mahony_kp: float = 1.0
+    mahony_kp: float = 0.5
     mahony_ki: float = 0.02
     accel_gate: float = 1.0
     innovation_scale: float = math.radians(3.0)
@@ -93,6 +101,8 @@ class EstimatorConfig:
     inclination_kp: float = 0.7
     inclination_ki: float = 0.002
     inclination_tau: float = 3.0
+    inertial_tau: float = 3.0
+    inertial_ki: float = 0.0
     gap_periods: float = 5.0
     calibration: CalibrationLimits = field(default_factory=CalibrationLimits)
 
@@ -107,10 +117,11 @@ class EstimatorConfig:
             out.append(f'imu={self.imu!r}: expected one of {IMUS}')
         if not 0.0 <= self.weight <= 1.0:
             out.append(f'weight={self.weight}: must be in [0, 1]')
-        for name in ('mahony_kp', 'mahony_ki', 'accel_gate', 'inclination_kp', 'inclination_ki'):
+        for name in ('mahony_kp', 'mahony_ki', 'accel_gate', 'inclination_kp', 'inclination_ki',
+                     'inertial_ki'):
             if not getattr(self, name) >= 0.0:
                 out.append(f'{name}={getattr(self, name)}: must be >= 0')
-        for name in ('inclination_tau', 'innovation_scale'):
+        for name in ('inclination_tau', 'inertial_tau', 'innovation_scale'):
             if not getattr(self, name) > 0.0:
                 out.append(f'{name}={getattr(self, name)}: must be > 0')
         if not self.recovery_time >= 0.0:
@@ -196,7 +207,7 @@ class AttitudeEstimator:
         self.height = geo.imu_lower_height if config.imu == 'lower' else geo.imu_upper_height
         lsb = 2.0 * imu.accel_range / 2 ** imu.bits
         self.accel_limit = imu.accel_range - 2.0 * lsb
-        self.unconstrained = config.filter == 'inclination'
+        self.unconstrained = config.filter in ('inclination', 'inertial')
         self.filter = self._make_filter()
         expected = None if self.unconstrained else -geo.gravity   # [0, 0, +g] at the vertical
         self.calibrator = RestCalibrator(config.calibration, expected)
@@ -211,8 +222,11 @@ class AttitudeEstimator:
         self._periods: collections.deque[float] = collections.deque(maxlen=_PERIOD_HISTORY)
         self._started = False
 
-    def _make_filter(self) -> ComplementaryFilter | MahonyFilter | InclinationFilter:
+    def _make_filter(self) -> ComplementaryFilter | MahonyFilter | InclinationFilter | InertialInclinationFilter:
         c = self.config
+        if c.filter == 'inertial':
+            return InertialInclinationFilter(c.inertial_tau, c.inertial_ki,
+                                             bias_limit=c.calibration.gyro_bias_max)
         if c.filter == 'complementary':
             return ComplementaryFilter(c.joint, c.weight, self.platform.daq.period)
         if c.filter == 'inclination':
@@ -238,6 +252,8 @@ class AttitudeEstimator:
         elif isinstance(f, MahonyFilter):
             f.kp, f.ki, f.accel_gate = c.mahony_kp, c.mahony_ki, c.accel_gate
             f.innovation_scale, f.recovery_time = c.innovation_scale, c.recovery_time
+        elif isinstance(f, InertialInclinationFilter):
+            f.tau, f.ki = c.inertial_tau, c.inertial_ki
         else:
             f.kp, f.ki, f.tau = c.inclination_kp, c.inclination_ki, c.inclination_tau
 

@@ -32,14 +32,16 @@ def _estimator_spec() -> ParamSpec:
 
     return ParamSpec('estimator', [
         Param('filter', c.filter, 'complementary (thesis, eq. 5.2-5.10), mahony (bias tracking, '
-              'lever-arm compensation, acceleration gating) or inclination (free motion, no joint)',
+              'lever-arm compensation, acceleration gating), inclination (free motion, no joint) or inertial '
+              '(free motion, VQF-structured with coning correction)',
               choices=FILTERS),
         Param('joint', DEFAULT_JOINT, 'the joint constraint of the filter', choices=JOINTS),
         Param('imu', c.imu, 'subscribes imu/<imu>/data_raw and sets the IMU height (lower, 192 mm: '
               'the thesis\'s best; upper, 302 mm)', choices=IMUS),
         FIXED_FRAME,
         tune('weight', 'gyro weight w of eq. 5.10 at the 0.02 s DAQ period', '', 0.0, 1.0),
-        tune('mahony_kp', 'mahony tilt-correction gain (time constant 1 s, like w = 0.98 at 50 Hz)',
+        tune('mahony_kp', 'mahony tilt-correction gain (time constant 2 s: the gyro is trusted longer than '
+             'the lever-arm-compensated accelerometer; bench_bringup_estimation_sim.py)',
              '1/s', 0.0, 100.0),
         tune('mahony_ki', 'mahony gyro-bias tracking gain', '1/s^2', 0.0, 100.0),
         tune('accel_gate', 'mahony: the accelerometer is rejected when | |s| - g | exceeds this',
@@ -53,6 +55,10 @@ def _estimator_spec() -> ParamSpec:
         tune('inclination_ki', 'inclination gyro-bias tracking gain', '1/s^2', 0.0, 100.0),
         tune('inclination_tau', 'inclination accelerometer low-pass time constant in the inertial '
              'frame (VQF\'s default)', 's', 1e-3, 1000.0),
+        tune('inertial_tau', 'inertial: Butterworth accelerometer low-pass time constant in the '
+             'inertial frame (VQF\'s default 3 s)', 's', 1e-3, 1000.0),
+        tune('inertial_ki', 'inertial: gyro-bias tracking gain in motion (0: at rest only)', '1/s',
+             0.0, 100.0),
         tune('gap_periods', 'a step longer than this many nominal periods is bridged on the gyro alone',
              '', 1.0, _BIG),
         limit('duration', 'rest window at the start, vertical (sec. 5.4.1)', 's', 1e-3, 600.0),

@@ -3,7 +3,9 @@
 * :class:`ComplementaryFilter`: the thesis's filter (sec. 5.4, eq. 5.2-5.10);
 * :class:`MahonyFilter`: bias tracking, lever-arm compensation and
   acceleration gating, on the joint;
-* :class:`InclinationFilter`: unconstrained 6-D inclination for free motion.
+* :class:`InclinationFilter`: unconstrained 6-D inclination for free motion;
+* ``inertial``: :class:`tvc_estimation.inertial_inclination.InertialInclinationFilter`,
+  the VQF-structured free-motion filter with coning-corrected strapdown.
 
 Each keeps ``F_T_S`` (S -> F) and is advanced sample by sample with the
 bias-corrected gyro rate ``S w`` (rad/s) and the bias-corrected specific force
@@ -22,7 +24,7 @@ from tvc_model.rotations import orthonormalize, rotation_vector_matrix, skew
 
 from .accelerometer_attitude import joint_attitude
 
-FILTERS = ('complementary', 'mahony', 'inclination')
+FILTERS = ('complementary', 'mahony', 'inclination', 'inertial')
 
 
 def point_acceleration(omega: np.ndarray, omega_dot: np.ndarray, r: np.ndarray) -> np.ndarray:
