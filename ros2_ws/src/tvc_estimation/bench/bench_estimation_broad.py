@@ -31,8 +31,8 @@ size 1: the raw samples), beside VQF on the same samples.  The trials'
 figures at the default gains are in-sample (the defaults were tuned on these
 six trials).
 
-Run: ``python ros2_ws/src/tvc_estimation/bench/bench_estimation_broad.py [data_dir] [--native]``
-(``--native`` adds the 285.7 Hz held-out figures: six times the samples).
+Run: ``python ros2_ws/src/tvc_estimation/bench/bench_estimation_broad.py [data_dir] [--no-native]``
+(``--no-native`` leaves out the 285.7 Hz held-out figures: six times the samples).
 """
 
 from __future__ import annotations
@@ -124,8 +124,8 @@ def held_out(trials: dict[str, dict], factor: int, platform, rate: str) -> None:
 
 
 def main(argv: list[str]) -> int:
-    native = '--native' in argv
-    argv = [a for a in argv if a != '--native']
+    native = '--no-native' not in argv
+    argv = [a for a in argv if a != '--no-native']
     data_dir = Path(argv[0]) if argv else DATA_DIR
     files = sorted(data_dir.glob('*.npz'))
     if not files:

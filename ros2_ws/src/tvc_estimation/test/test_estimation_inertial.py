@@ -144,5 +144,4 @@ def test_estimator_runs_the_inertial_filter_and_retunes_it():
     with pytest.raises(ValueError, match='inertial_tau'):
         est.retune(inertial_tau=0.0)
     with pytest.raises(ValueError, match='inertial_ki'):
-        EstimatorConfig(filter='inertial', inertial_ki=-1.0) and AttitudeEstimator(
-            load_platform(), EstimatorConfig(filter='inertial', inertial_ki=-1.0))
+        AttitudeEstimator(load_platform(), EstimatorConfig(filter='inertial', inertial_ki=-1.0))

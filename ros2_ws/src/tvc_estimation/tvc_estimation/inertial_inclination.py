@@ -4,14 +4,14 @@
 inclination filter for free motion (no joint, no known lever arm), built on
 the structure of VQF (D. Laidig and T. Seel, "VQF: Highly accurate IMU
 orientation estimation with bias estimation and magnetic disturbance
-rejection", Information Fusion 91, 2023, sec. 3.1-3.3):
+rejection", Information Fusion 91, 2023):
 
 * strapdown integration of the gyro in the almost-inertial frame I,
   ``I_T_S <- I_T_S exp(phi_k)``, where the rotation vector of the step is the
   two-sample coning-corrected increment (J. E. Bortz 1971; P. G. Savage,
   "Strapdown inertial navigation integration algorithm design part 1:
-  attitude algorithms", J. Guidance, Control, and Dynamics 21(1), 1998,
-  eq. 39 with the previous-interval cross product):
+  attitude algorithms", J. Guidance, Control, and Dynamics 21(1), 1998: the
+  two-sample algorithm with the previous interval's increment):
 
       ``phi_k = dtheta_k + (1/12) dtheta_{k-1} x dtheta_k``,
       ``dtheta_k = (w_k - b) dt``;
@@ -23,14 +23,14 @@ rejection", Information Fusion 91, 2023, sec. 3.1-3.3):
 * the specific force expressed in I, ``I_T_S s``, goes through a second-order
   Butterworth low-pass with time constant ``tau`` (cut-off
   ``sqrt(2) / (2 pi tau)``, bilinear transform: :func:`butterworth_coefficients`,
-  VQF eq. 7-8): in I gravity is constant and the specific force of a
+  VQF's choice): in I gravity is constant and the specific force of a
   bounded-velocity translation averages out;
 * the correction ``delta`` (F <- I) is the smallest rotation that takes the
   low-passed direction, expressed in F, to F's vertical, applied in full at
-  every sample (VQF sec. 3.2: the low-pass alone sets the time constant);
+  every sample (as VQF does: the low-pass alone sets the time constant);
   ``F_T_S = delta I_T_S``;
 * the residual gyro bias ``b`` (after the estimator's start calibration) is
-  tracked at rest and in motion (VQF sec. 3.3, here as two first-order
+  tracked at rest and in motion (VQF's two cases, here as two first-order
   estimators instead of VQF's Kalman filter):
 
   - rest: the gyro and the specific force are low-passed (``rest_tau``); a
@@ -45,9 +45,9 @@ rejection", Information Fusion 91, 2023, sec. 3.1-3.3):
 Heading is left to the gyro (unobservable without a magnetometer).  A
 magnitude-based accelerometer weight (``| |s| - g |``) is deliberately absent:
 on BROAD it biases the inertial-frame average on translations (weights that
-depend on the acceleration do not average it out; the fast-translation
-trial's error rises from 0.5 to 16 deg with a 1 m/s^2 Cauchy weight, see
-``bench_estimation_broad.py``).
+depend on the acceleration do not average it out: with a Cauchy weight of
+scale 1 m/s^2 on the low-pass input, the fast-translation trial's RMSE at
+47.6 Hz rose from 0.5 to 16 deg).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ _UP = np.array([0.0, 0.0, 1.0])
 
 
 def butterworth_coefficients(tau: float, dt: float) -> tuple[tuple[float, float, float], tuple[float, float]]:
-    """Second-order Butterworth low-pass by the bilinear transform (VQF eq. 7-8).
+    """Second-order Butterworth low-pass by the bilinear transform (with pre-warping, as VQF).
 
     Parameters
     ----------
@@ -178,7 +178,7 @@ class InertialInclinationFilter:
         return y
 
     def _track_rest(self, dt: float, omega: np.ndarray, specific_force: np.ndarray) -> None:
-        """Rest detection and the bias at rest (VQF sec. 3.3); ``omega`` is the raw-minus-calibration rate."""
+        """Rest detection and the bias at rest; ``omega`` is the raw-minus-calibration rate."""
         if self._gyro_lp is None:
             self._gyro_lp = omega.copy()
             self._accel_lp = specific_force.copy()
@@ -201,7 +201,7 @@ class InertialInclinationFilter:
         self.angular_velocity = rate
         increment = rate * dt
         step = increment if self._increment is None else \
-            increment + np.cross(self._increment, increment) / 12.0     # Savage 1998, eq. 39
+            increment + np.cross(self._increment, increment) / 12.0     # two-sample coning, Savage 1998
         self._increment = increment
         self._inertial = orthonormalize(self._inertial @ rotation_vector_matrix(step))
         self.accel_used = specific_force is not None
