@@ -24,12 +24,11 @@ copy of the platform, so that the MPU-6050's +-2 g saturation check does not
 reject BROAD's fast trials.
 
 Held-out figures (leave-one-out, :func:`tvc_estimation.holdout.leave_one_out`):
-the ``inertial`` filter's gains (low-pass time constant and motion bias gain)
-are chosen from :data:`INERTIAL_GRID` on five trials and scored on the sixth,
-for each trial, at the decimated 47.6 Hz and at the native 285.7 Hz (block
-size 1: the raw samples), beside VQF on the same samples.  The trials'
-figures at the default gains are in-sample (the defaults were tuned on these
-six trials).
+the ``inertial`` filter's motion bias gain is chosen from :data:`INERTIAL_GRID`
+on five trials and scored on the sixth, for each trial, at the decimated
+47.6 Hz and at the native 285.7 Hz (block size 1: the raw samples), beside
+VQF on the same samples.  The in-sample lines are the ``inclination``
+filter's at its defaults (tuned on these six trials).
 
 Run: ``python ros2_ws/src/tvc_estimation/bench/bench_estimation_broad.py [data_dir] [--no-native]``
 (``--no-native`` leaves out the 285.7 Hz held-out figures: six times the samples).
@@ -55,10 +54,9 @@ DATA_DIR = next((p / 'shared' / 'data' / 'broad' for p in Path(__file__).resolve
                  if (p / 'shared' / 'data' / 'broad').is_dir()), Path('shared/data/broad'))
 DECIMATION = 6
 BROAD_ACCEL_RANGE = 16 * 9.81     # m/s^2, the BROAD IMU's range (myon aktos-t, +-16 g)
-#: (inertial_tau s, inertial_ki 1/s) the leave-one-out protocol chooses from: VQF's 3 s and two
-#: slower low-passes, the bias tracked at rest (in motion, ki = 0.02 /s, it raised the 47.6 Hz
-#: in-sample mean from 0.562 to 0.573 deg).
-INERTIAL_GRID = ((3.0, 0.0), (3.5, 0.0), (4.0, 0.0))
+#: (inertial_tau s, inertial_ki 1/s) the leave-one-out protocol chooses from: VQF's 3 s low-pass
+#: with the bias learning in motion at two rates (at rest it always learns).
+INERTIAL_GRID = ((3.0, 0.02), (3.0, 0.05))
 
 
 def decimate(trial: dict, factor: int = DECIMATION) -> dict:

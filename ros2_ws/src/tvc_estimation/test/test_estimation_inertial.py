@@ -145,3 +145,14 @@ def test_estimator_runs_the_inertial_filter_and_retunes_it():
         est.retune(inertial_tau=0.0)
     with pytest.raises(ValueError, match='inertial_ki'):
         AttitudeEstimator(load_platform(), EstimatorConfig(filter='inertial', inertial_ki=-1.0))
+
+
+def test_bias_does_not_learn_while_the_specific_force_is_off_g():
+    """A translation's acceleration left in the low-pass is no gyro error: |s| = g + 1 m/s^2 stops the learning."""
+    f = InertialInclinationFilter(tau=1.0, ki=0.1, gravity=G)
+    force = np.array([0.0, 0.0, G + 1.0])
+    f.initialise(force)
+    for _ in range(200):
+        f.update(0.05, np.array([0.01, 0.0, 1.0]), force)
+    np.testing.assert_allclose(f.bias, 0.0)
+    assert tilt_angle(f.rotation, np.eye(3)) > 0.0

@@ -102,7 +102,7 @@ class EstimatorConfig:
     inclination_ki: float = 0.002
     inclination_tau: float = 3.0
     inertial_tau: float = 3.0
-    inertial_ki: float = 0.0
+    inertial_ki: float = 0.02
     gap_periods: float = 5.0
     calibration: CalibrationLimits = field(default_factory=CalibrationLimits)
 
@@ -225,7 +225,7 @@ class AttitudeEstimator:
     def _make_filter(self) -> ComplementaryFilter | MahonyFilter | InclinationFilter | InertialInclinationFilter:
         c = self.config
         if c.filter == 'inertial':
-            return InertialInclinationFilter(c.inertial_tau, c.inertial_ki,
+            return InertialInclinationFilter(c.inertial_tau, c.inertial_ki, gravity=self.gravity,
                                              bias_limit=c.calibration.gyro_bias_max)
         if c.filter == 'complementary':
             return ComplementaryFilter(c.joint, c.weight, self.platform.daq.period)

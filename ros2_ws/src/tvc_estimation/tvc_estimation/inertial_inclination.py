@@ -40,7 +40,10 @@ rejection", Information Fusion 91, 2023):
   - motion: the correction's rotation vector, turned into the body frame and
     divided by dt, is the rate the gyro missed; the bias integrates it with
     gain ``ki`` (Mahony et al. 2008's integral term, with the correction as
-    the error signal).
+    the error signal), only on samples whose specific force is within
+    ``bias_gate`` of g (the magnitude test gates the bias, not the attitude:
+    while translating, the correction follows the acceleration left in the
+    low-pass, which is no gyro error).
 
 Heading is left to the gyro (unobservable without a magnetometer).  A
 magnitude-based accelerometer weight (``| |s| - g |``) is deliberately absent:
@@ -116,15 +119,24 @@ class InertialInclinationFilter:
     rest_tau : float
         Time constant of the rest detector's low-passes and of the bias at
         rest, s (VQF's 0.5 s).
+    gravity : float
+        |g|, m/s^2.
+    bias_gate : float
+        The bias learns in motion only while ``| |s| - g |`` is below this,
+        m/s^2: the correction is then the gyro's error, not a translation's
+        acceleration left in the low-pass.
     """
 
     name = 'inertial'
 
     def __init__(self, tau: float = 3.0, ki: float = 0.0, bias_limit: float = 0.1,
                  rest_gyro: float = math.radians(2.0), rest_accel: float = 0.5,
-                 rest_time: float = 1.5, rest_tau: float = 0.5):
+                 rest_time: float = 1.5, rest_tau: float = 0.5, gravity: float = 9.81,
+                 bias_gate: float = 0.3):
         self.tau = tau
         self.ki = ki
+        self.gravity = gravity
+        self.bias_gate = bias_gate
         self.bias_limit = bias_limit
         self.rest_gyro = rest_gyro
         self.rest_accel = rest_accel
@@ -213,7 +225,8 @@ class InertialInclinationFilter:
         if float(np.linalg.norm(low)) > 0.0:
             correction = align_to_vertical(self._delta @ low)
             self._delta = orthonormalize(correction @ self._delta)
-            if self.ki > 0.0 and not self.at_rest:
+            if self.ki > 0.0 and not self.at_rest and \
+                    abs(float(np.linalg.norm(specific_force)) - self.gravity) < self.bias_gate:
                 e = 0.5 * np.array([correction[2, 1] - correction[1, 2], correction[0, 2] - correction[2, 0],
                                     correction[1, 0] - correction[0, 1]])    # small rotation vector, F
                 missed = self.rotation.T @ e / dt                           # rate the gyro missed, S
