@@ -46,6 +46,7 @@ from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import PlatformKinematics
 from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec, parameter_changes
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import header_seconds
 
@@ -87,7 +88,7 @@ class ControllerNode(Node):
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
         self._limited_reported = 0     # setpoint_rate_limited at the last /diagnostics
 
-        self._pub = self.create_publisher(ValveDemand, 'valves/demand', 10)
+        self._pub = self.create_publisher(ValveDemand, 'valves/demand', RELIABLE_STREAM)
         self._demand = ValveDemand()     # refilled for every demand (publish serialises it)
         self._rad_per_unit = self._platform.valve.rad_per_output_unit
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

@@ -17,6 +17,7 @@ from rclpy.node import Node
 from tvc_interfaces.msg import ValveCommand, ValveDemand
 from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 
 from .planner_params import planner_spec
@@ -50,7 +51,7 @@ class PlannerNode(Node):
         self.core = ValvePlanning(self._valve, self._period, self.get_logger())
         self.counts = self.core.counts
         self._reported = dict(self.counts)
-        self._pub = self.create_publisher(ValveCommand, 'valves/command', 10)
+        self._pub = self.create_publisher(ValveCommand, 'valves/command', RELIABLE_STREAM)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(ValveDemand, 'valves/demand', self._on_demand, 10)
         self.create_timer(1.0, self._publish_diagnostics)

@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 from tvc_interfaces.msg import AttitudeSetpoint
 from tvc_model.kinematics import PlatformKinematics
 from tvc_runtime.parameters import declare_platform_spec
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 
 from .trajectories import Reachability, Trajectory, TrajectorySpec
@@ -55,7 +56,7 @@ class TrajectoryNode(Node):
                                       clock_type=self.get_clock().clock_type)
                                  if start_time >= 0.0 else None)
         self.rejected = 0
-        self._pub = self.create_publisher(AttitudeSetpoint, 'attitude/setpoint', 10)
+        self._pub = self.create_publisher(AttitudeSetpoint, 'attitude/setpoint', RELIABLE_STREAM)
         lookahead = p['lookahead_periods']
         self._lead = Duration(nanoseconds=int(round(lookahead * 1e9 / rate)))
         if self.get_parameter('use_sim_time').value:

@@ -27,6 +27,7 @@ from tvc_model.params import load_platform
 from tvc_runtime.hardware_messages import JOINT_NAMES
 from tvc_runtime.message_auth import MessageSigner
 from tvc_runtime.parameters import declare_spec
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import header_seconds
 
@@ -46,7 +47,7 @@ class EncoderNode(Node):
         self.core = EncoderAttitude(load_platform(p['platform_file']))   # ParameterError names the key
         self._messages = EstimateMessages(self.fixed_frame, Attitude.SOURCE_ENCODERS)
         self._signer = MessageSigner(p, Attitude)   # KeyFileError (exit 2) on an unusable key
-        self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
+        self.attitude_pub = self.create_publisher(Attitude, 'attitude', RELIABLE_STREAM)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, 'gimbal/joint_states', self._on_joints,
                                  qos_profile_sensor_data)

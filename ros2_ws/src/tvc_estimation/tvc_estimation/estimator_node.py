@@ -23,6 +23,7 @@ from tvc_interfaces.msg import Attitude
 from tvc_model.params import load_platform
 from tvc_runtime.message_auth import MessageSigner
 from tvc_runtime.parameters import declare_spec
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import header_seconds
 
@@ -46,7 +47,7 @@ class EstimatorNode(Node):
                        else Attitude.SOURCE_ESTIMATOR)
         self.imu_topic = f'imu/{config.imu}/data_raw'
         self._messages = EstimateMessages(self.fixed_frame, self.source)
-        self.attitude_pub = self.create_publisher(Attitude, 'attitude', 10)
+        self.attitude_pub = self.create_publisher(Attitude, 'attitude', RELIABLE_STREAM)
         self.imu_pub = self.create_publisher(Imu, 'imu/data', qos_profile_sensor_data)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Imu, self.imu_topic, self._on_imu, qos_profile_sensor_data)

@@ -34,6 +34,7 @@ from tvc_model.sensor_scaling import SensorScaling
 from tvc_runtime import hardware_messages as hw
 from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.stamps import from_ns, header_ns
 from tvc_sim.ground_truth import GroundTruthMessages
@@ -93,9 +94,9 @@ class PlantNode(Node):
 
         topics = {k: v for k, v in hw.TOPICS.items() if k != 'joints' or self.joint == 'gimbaled'}
         self._pubs = {k: self.create_publisher(t, name, hw.QOS) for k, (t, name) in topics.items()}
-        self._pub_truth = self.create_publisher(GroundTruth, 'sim/ground_truth', RELIABLE)
+        self._pub_truth = self.create_publisher(GroundTruth, 'sim/ground_truth', RELIABLE_STREAM)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-        self._pub_clock = self.create_publisher(Clock, '/clock', RELIABLE) if self.mode == 'lockstep' else None
+        self._pub_clock = self.create_publisher(Clock, '/clock', RELIABLE_STREAM) if self.mode == 'lockstep' else None
         self.create_subscription(ValveCommand, 'valves/command', self._on_command, RELIABLE)
         self._timeout_timer = None
         if self.mode == 'lockstep':

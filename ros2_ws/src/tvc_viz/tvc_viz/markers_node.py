@@ -33,6 +33,7 @@ from tvc_interfaces.msg import ActuatorState, Attitude, AttitudeSetpoint, Ground
 from tvc_model.params import load_platform
 from tvc_model.rotations import matrix_from_quaternion
 from tvc_runtime.parameters import declare_spec
+from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 
 from .rig_model import CUBE, CYLINDER, LINE_LIST, SPHERE, TEXT, Primitive, RigModel, RigState
@@ -99,7 +100,7 @@ class RigMarkersNode(Node):
         self._period_ns = round(platform.daq.period * 1e9)
         self.counts = {'published': 0, 'rejected_non_finite': 0, 'skipped_sets': 0}
         self._reported: dict[str, int] = {}
-        self._pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, RELIABLE)
+        self._pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, RELIABLE_STREAM)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         if self.source == 'ground_truth':
             self.create_subscription(GroundTruth, 'sim/ground_truth', self._on_truth, RELIABLE_INPUT)
