@@ -121,6 +121,46 @@ and 30.5 bar on the nominal plant, offline loop); the speed-feedforward laws sta
 29 bar).
 """
 
+ESTIMATORS = """## The estimators now (sec. 5.4, 7.1)
+
+Free motion, BROAD (six trials, `bench_estimation_broad.py`; the project's filter's motion bias
+gain chosen leave-one-out, every trial scored with the gain chosen on the other five, VQF 2.1.2
+with its defaults on the same samples): the `inertial` filter (`tvc_estimation/inertial_inclination.py`:
+VQF's structure, an accelerometer low-passed in the almost-inertial frame, with a two-sample
+coning-corrected strapdown, the gyro bias learnt at rest and, while the specific force is within
+0.3 m/s^2 of g, in motion) holds a mean inclination RMSE of 0.563 deg against VQF's 0.626 deg
+at the decimated 47.6 Hz (10 % lower; the fast-rotation trial 1.121 against 1.477 deg:
+block-mean gyro samples do not commute over a fast rotation, and `exp(w dt)` misses the
+coning), but 0.536 deg against
+VQF's 0.533 deg at the native 285.7 Hz, where the coning is six times smaller: there VQF stays
+ahead, by 0.003 deg (the slow-rotation trial 0.417 against 0.429 deg, the slow-translation trial
+0.327 against 0.299 deg; per-trial lines in `make bench`).
+Weighting the accelerometer itself by `| |s| - g |` (a Cauchy weight of scale 1 m/s^2 on the
+low-pass input) biases the inertial-frame average on translations: the fast-translation trial
+went from 0.5 to 16 deg.  The same test gating only the bias learning in motion helps the
+rotation trials (slow rotation at 47.6 Hz 0.529 to 0.502 deg, at 285.7 Hz 0.442 to 0.417 deg)
+and costs the slow-translation trial less than ungated learning (47.6 Hz: 0.288 deg without
+learning in motion, 0.299 gated, 0.334 ungated at ki = 0.02 /s).
+
+On the joint, the simulated closed-loop circle of the homokinetic platform
+(`bench_bringup_estimation_sim.py`, the estimator out of the loop, lower IMU, seed 7): the
+mahony filter with its correction gain now 0.5 /s (time constant 2 s, was 1 /s) errs by
+alpha 0.066 / 0.283 deg and beta 0.072 / 0.220 deg (mean / max) through the MPU-6050's low-pass
+filter, and 0.066 / 0.179 and 0.045 / 0.100 deg with instantaneous samples (was 0.181 / 0.386
+and 0.150 / 0.313 deg): inside the 0.1 deg mean and 0.5 deg max of issue 17 on seeds 1 to 5 as
+well (alpha mean 0.058 to 0.072 deg, max at most 0.287 deg).  The error at kp = 1 was a
+steady offset (alpha +0.11 deg on average), not a lag: the gyro, calibrated at rest, is the better
+sensor over the circle, and the lever-arm-compensated accelerometer (its tangential term from a
+backward difference of the gyro, half a period late) is the noisier one, so a longer time
+constant wins; predicting the 4.9 ms low-pass delay from the gyro made the errors larger
+(alpha 0.183 / 0.393 deg), because the accelerometer and the gyro are delayed alike and the
+estimate is already consistent with the delayed samples.  The price on the gimbal: the mahony
+closed-loop circle's means rise from 0.084 / 0.088 to 0.107 / 0.120 deg (alpha / beta; max 0.28 /
+0.30 deg), the two points' stay within 0.02 deg.  The thesis's complementary filter,
+still the graph's default estimator, errs by alpha 0.105 / 0.618 and beta 0.237 / 0.683 deg on
+the same run: pass `estimator:=mahony` to meet the target on the homokinetic platform.
+"""
+
 
 def main() -> None:
     print(HEAD)
@@ -134,6 +174,7 @@ def main() -> None:
     print(format_findings(all_findings(ROOT / 'bags')))
     print(WHY)
     print(CONTROLLERS)
+    print(ESTIMATORS)
 
 
 if __name__ == '__main__':

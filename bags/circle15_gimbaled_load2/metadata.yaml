@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 5000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2806
+  message_count: 2810
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 23
+    message_count: 27
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
@@ -123,29 +123,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_152b7d3cfcd9c2feee849659b8a7ccf93ddfcc0d90ca14676650309ad1073b79
-    message_count: 251
-  - topic_metadata:
-      name: /tvc/attitude
-      type: tvc_interfaces/msg/Attitude
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e5edf24d882a98f74f11e4a7ec7cebdc19da1bb003e39f4eb03d58a351d1373f
+      type_description_hash: RIHS01_ee8f27ce0e86b5aca86a273152caa6ad6801bf065d3374f461e44cc309e2a9ed
     message_count: 251
   - topic_metadata:
       name: /clock
@@ -190,6 +168,28 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0993cdebd59d23933d65023352f07b204492c386531d5762a4bb9047a0d00f7b
+    message_count: 251
+  - topic_metadata:
+      name: /tvc/attitude
+      type: tvc_interfaces/msg/Attitude
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
     message_count: 251
   - topic_metadata:
       name: /tvc/attitude/setpoint
@@ -321,7 +321,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_2b45735a777cc227bb10fb13d319241f20f4ea83fff8373a3ac827e9d36c687c
+      type_description_hash: RIHS01_f3579f1851377687bd91cec20a02ac4cf76a0e6dd1fb2e628337d09e5aad2dc0
     message_count: 251
   - topic_metadata:
       name: /tvc/valves/demand
@@ -343,7 +343,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_7c560099c315f50553e3a293deb6b010f9ea653555a1892fb2ab9a341013a267
+      type_description_hash: RIHS01_c85406dcd0e4e9f080f7608835ba755e8d94a4a6528de8df5cfb20453543ac03
     message_count: 251
   compression_format: ''
   compression_mode: ''
@@ -355,6 +355,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 5000000000
-    message_count: 2806
+    message_count: 2810
   custom_data: null
   ros_distro: jazzy

@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 8000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 4475
+  message_count: 4520
   topics_with_message_count:
   - topic_metadata:
       name: /parameter_events
@@ -27,13 +27,43 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 4
+    message_count: 51
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
       serialization_format: cdr
       offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 10
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
       - history: unknown
         depth: 0
         reliability: reliable
@@ -72,7 +102,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 38
+    message_count: 36
   - topic_metadata:
       name: /tvc/valves/command
       type: tvc_interfaces/msg/ValveCommand
@@ -93,11 +123,11 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_152b7d3cfcd9c2feee849659b8a7ccf93ddfcc0d90ca14676650309ad1073b79
+      type_description_hash: RIHS01_ee8f27ce0e86b5aca86a273152caa6ad6801bf065d3374f461e44cc309e2a9ed
     message_count: 401
   - topic_metadata:
-      name: /tvc/attitude
-      type: tvc_interfaces/msg/Attitude
+      name: /tvc/attitude/setpoint
+      type: tvc_interfaces/msg/AttitudeSetpoint
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -115,16 +145,16 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e5edf24d882a98f74f11e4a7ec7cebdc19da1bb003e39f4eb03d58a351d1373f
+      type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
     message_count: 401
   - topic_metadata:
-      name: /tvc/imu/lower/data_raw
-      type: sensor_msgs/msg/Imu
+      name: /tvc/valves/demand
+      type: tvc_interfaces/msg/ValveDemand
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
         depth: 0
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
@@ -137,7 +167,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
+      type_description_hash: RIHS01_c85406dcd0e4e9f080f7608835ba755e8d94a4a6528de8df5cfb20453543ac03
     message_count: 401
   - topic_metadata:
       name: /clock
@@ -184,6 +214,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_0993cdebd59d23933d65023352f07b204492c386531d5762a4bb9047a0d00f7b
     message_count: 401
   - topic_metadata:
+      name: /tvc/attitude
+      type: tvc_interfaces/msg/Attitude
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
+    message_count: 401
+  - topic_metadata:
       name: /tvc/gimbal/joint_states
       type: sensor_msgs/msg/JointState
       serialization_format: cdr
@@ -204,6 +256,28 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+    message_count: 401
+  - topic_metadata:
+      name: /tvc/imu/lower/data_raw
+      type: sensor_msgs/msg/Imu
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
     message_count: 401
   - topic_metadata:
       name: /tvc/imu/upper/data_raw
@@ -228,50 +302,6 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
     message_count: 401
   - topic_metadata:
-      name: /tvc/sim/ground_truth
-      type: tvc_interfaces/msg/GroundTruth
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_2b45735a777cc227bb10fb13d319241f20f4ea83fff8373a3ac827e9d36c687c
-    message_count: 401
-  - topic_metadata:
-      name: /tvc/attitude/setpoint
-      type: tvc_interfaces/msg/AttitudeSetpoint
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
-    message_count: 401
-  - topic_metadata:
       name: /tvc/rig/markers
       type: visualization_msgs/msg/MarkerArray
       serialization_format: cdr
@@ -294,8 +324,8 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
     message_count: 401
   - topic_metadata:
-      name: /tvc/valves/demand
-      type: tvc_interfaces/msg/ValveDemand
+      name: /tvc/sim/ground_truth
+      type: tvc_interfaces/msg/GroundTruth
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -313,7 +343,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_7c560099c315f50553e3a293deb6b010f9ea653555a1892fb2ab9a341013a267
+      type_description_hash: RIHS01_f3579f1851377687bd91cec20a02ac4cf76a0e6dd1fb2e628337d09e5aad2dc0
     message_count: 401
   compression_format: ''
   compression_mode: ''
@@ -325,6 +355,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 8000000000
-    message_count: 4475
+    message_count: 4520
   custom_data: null
   ros_distro: jazzy
