@@ -5,50 +5,13 @@ rosbag2_bagfile_information:
     nanoseconds: 6000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 3359
+  message_count: 3396
   topics_with_message_count:
-  - topic_metadata:
-      name: /diagnostics
-      type: diagnostic_msgs/msg/DiagnosticArray
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 26
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
       serialization_format: cdr
       offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
       - history: unknown
         depth: 0
         reliability: reliable
@@ -86,23 +49,30 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac
+    message_count: 22
+  - topic_metadata:
+      name: /diagnostics
+      type: diagnostic_msgs/msg/DiagnosticArray
+      serialization_format: cdr
+      offered_qos_profiles:
       - history: unknown
         depth: 0
         reliability: reliable
-        durability: transient_local
+        durability: volatile
         deadline:
           sec: 9223372036
           nsec: 854775807
         lifespan:
-          sec: 10
-          nsec: 0
+          sec: 9223372036
+          nsec: 854775807
         liveliness: automatic
         liveliness_lease_duration:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac
-    message_count: 22
+      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+    message_count: 63
   - topic_metadata:
       name: /tvc/valves/command
       type: tvc_interfaces/msg/ValveCommand
@@ -124,28 +94,6 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_ee8f27ce0e86b5aca86a273152caa6ad6801bf065d3374f461e44cc309e2a9ed
-    message_count: 301
-  - topic_metadata:
-      name: /tvc/valves/demand
-      type: tvc_interfaces/msg/ValveDemand
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_c85406dcd0e4e9f080f7608835ba755e8d94a4a6528de8df5cfb20453543ac03
     message_count: 301
   - topic_metadata:
       name: /clock
@@ -345,6 +293,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_f3579f1851377687bd91cec20a02ac4cf76a0e6dd1fb2e628337d09e5aad2dc0
     message_count: 301
+  - topic_metadata:
+      name: /tvc/valves/demand
+      type: tvc_interfaces/msg/ValveDemand
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_c85406dcd0e4e9f080f7608835ba755e8d94a4a6528de8df5cfb20453543ac03
+    message_count: 301
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -355,6 +325,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 6000000000
-    message_count: 3359
+    message_count: 3396
   custom_data: null
   ros_distro: jazzy

@@ -24,7 +24,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
@@ -41,11 +41,11 @@ from .specs import MARKERS, MARKERS_TOPIC
 from .stamp_join import StampJoin
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-# the inputs queue up to 2 s of sets: a lock-step plant does not wait for the picture, so a node
-# descheduled for a while on a loaded machine catches up instead of losing sets from the bag
-INPUT_DEPTH = 100
-RELIABLE_INPUT = QoSProfile(depth=INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-SENSOR_INPUT = QoSProfile(depth=INPUT_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
+# the inputs keep every set until it is drawn: a lock-step plant does not wait for the picture and
+# turns faster than a MarkerArray is built, so the node falls behind during a run and catches up
+# after it instead of losing sets from the bag
+RELIABLE_INPUT = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+SENSOR_INPUT = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.BEST_EFFORT)
 MARKER_TYPES = {SPHERE: Marker.SPHERE, CYLINDER: Marker.CYLINDER, CUBE: Marker.CUBE,
                 LINE_LIST: Marker.LINE_LIST, TEXT: Marker.TEXT_VIEW_FACING}
 NAN2 = np.full(2, math.nan)
