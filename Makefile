@@ -14,11 +14,13 @@ lint: setup
 	@$(ENV) ruff check .
 
 # Two pytest-xdist workers (the CI machine's 2 cores; the suite mostly waits on processes and DDS);
-# the wall-clock tests share the group `realtime`, run one after the other by one worker.
-# TEST_WORKERS=0 runs the suite in this process.
+# the wall-clock tests share the group `realtime`, run one after the other by one worker; then the
+# tests marked `solo` (the serial closed loop) alone.  Exit status 5 of the second run (nothing
+# selected, when PYTEST_ARGS names other tests) is not a failure.  TEST_WORKERS=0: one process.
 TEST_WORKERS ?= 2
 test: lint
-	@$(ENV) python -m pytest -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -n $(TEST_WORKERS) --dist loadgroup -m 'not solo' $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -m solo $(PYTEST_ARGS) || [ $$? -eq 5 ]
 
 # The suite beside two CPU-bound processes (a busy CI machine); LOAD_PROCESSES=n for another count.
 test-loaded: setup

@@ -81,8 +81,9 @@ from tvc_bringup.ament import share_directory
 from tvc_bringup.graph import hardware_graph
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 
-# wall-clock (real-time) checks: one xdist worker runs them one after the other (make test)
-pytestmark = pytest.mark.xdist_group('realtime')
+# the 50 Hz loop in real time beside the whole suite on 2 cores misses its deadlines (a third of the
+# commands late): make test runs this module alone, after the parallel part
+pytestmark = pytest.mark.solo
 
 REFERENCE = Path(__file__).resolve().parents[4] / 'bags' / 'circle_gimbaled'
 PLATFORM = load_platform()
