@@ -27,7 +27,8 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 @pytest.fixture
-def rig(tmp_path, node_factory):
+def rig(tmp_path, node_factory, request):
+    """Emulator with a stallable DAQ counter and a bridge on it (``request.param``: bridge parameters)."""
     link = str(tmp_path / 'daq')
     emu = DaqEmulator(PLATFORM, link=link, seed=5)
     clock = {'stall_from': None, 'stall_to': None}
@@ -44,7 +45,8 @@ def rig(tmp_path, node_factory):
     emu._frame = stalled
     emu.start()
     bridge = node_factory(SerialBridgeNode, parameter_overrides=[
-        Parameter('port', value=link), Parameter('diagnostics_period', value=0.25)])
+        Parameter('port', value=link), Parameter('diagnostics_period', value=0.25),
+        *(Parameter(k, value=v) for k, v in getattr(request, 'param', {}).items())])
     probe = node_factory('probe')
     diag = []
     probe.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diag.extend(
@@ -93,6 +95,10 @@ def test_use_sim_time_is_refused(node_factory, rig, executor):
     assert not bridge.get_parameter('use_sim_time').value
 
 
+# The answers come from this test's own executor: a loaded host delays some past the default
+# one-period age limit, which is what the stall must be told apart from; 0.2 s still drops every
+# answer of the 2 s stall after its first 0.2 s.
+@pytest.mark.parametrize('rig', [{'max_command_age': 0.2}], indirect=True, ids=['max_age_0.2s'])
 def test_a_stalled_daq_clock_recovers_and_diagnostics_report_the_drops(rig, executor):
     """Each sample set answered with a null command stamped with it (what the chain does): during a
     2 s stall of the DAQ counter the answers age and are dropped, /diagnostics is not OK; within 1 s
