@@ -371,8 +371,9 @@ def test_stamps_follow_a_step_of_the_node_clock(tmp_path, node_factory, executor
     # offset could rise by drift_ppm only).  What a loaded host adds -- the delivery of the samples
     # and of the command -- is measured before the step (the ages of ten samples) and bounded by
     # half the step after it; the bridge drops commands older than half the step, not one period,
-    # for the same reason.
-    step_ns = 500_000_000
+    # for the same reason.  A 2 s step: beside two busy loops and the rest of the suite, deliveries
+    # of 0.25 s were seen.
+    step_ns = 2_000_000_000
     half = step_ns * 1e-9 / 2
     link = str(tmp_path / 'daq')
     emu = DaqEmulator(PLATFORM, link=link, seed=5)

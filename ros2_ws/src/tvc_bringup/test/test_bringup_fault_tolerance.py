@@ -180,10 +180,16 @@ def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_
                       and obs.latest() >= killed_at + 8 * PERIOD_NS, timeout=WALL), \
         f'the plant did not step on (or did not report the missing commands) after {name} was killed'
     first_missed = obs.missed_steps[reported] * PERIOD_NS   # t_k: the first set without a command
-    last = max(k for k in obs.commands if k < first_missed)
-    # The last valid command answered set k-1.  The observer saw the commands up to there, but for
-    # the one a SIGKILLed planner had in flight (the plant may have got it, this reader not).
-    assert last >= first_missed - 2 * PERIOD_NS, (last, first_missed)
+
+    def last_seen() -> int:
+        return max(k for k in obs.commands if k < first_missed)
+    # The last valid command answered set k-1.  The observer gets the commands up to there, but for
+    # the one a SIGKILLed planner had in flight (the plant may have got it, this reader not); on UDP
+    # under load a lost datagram reaches it only at the writer's next heartbeat (seconds), after
+    # later ground truth, so it is waited for.
+    assert spin_until(executor, lambda: last_seen() >= first_missed - 2 * PERIOD_NS, timeout=WALL), \
+        (last_seen(), first_missed)
+    last = last_seen()
     # the plant may report the first missed set before the observer has the sets after it
     assert spin_until(executor, lambda: obs.latest() >= first_missed + 2 * PERIOD_NS, timeout=WALL)
     now = obs.latest()
