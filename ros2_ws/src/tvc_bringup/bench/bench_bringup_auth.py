@@ -9,7 +9,8 @@ Figures (``NAME: VALUE UNIT``):
   demand and command each signed once and verified once).
 * ``auth_off_realtime_latency_p50/p99`` and ``auth_on_realtime_latency_p50/p99``:
   sensor-to-command latency of the real-time simulation graph (plant, estimator,
-  trajectory, controller, planner as processes; :class:`LatencyProbe`), with
+  trajectory, controller, planner as processes; :class:`LatencyProbe`, through
+  ``bench_bringup_graph.run``), with
   authentication off and on (keys made in a temporary directory), alternated
   ROUNDS times within this one run (each first in turn) so that both see the same machine load;
   ``auth_added_realtime_latency_p99``: on minus off (the goal: at most 0.1 ms;
@@ -20,16 +21,19 @@ from __future__ import annotations
 
 import os
 import statistics
+import sys
 import tempfile
-import threading
 import time
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench_bringup_graph as graph_bench  # noqa: E402  (its graph run with the latency probe)
 
 ROUNDS = 2
 SECONDS = 10.0        # wall s sampled per run
 WARM_UP = 4.0         # wall s after start before sampling (discovery, calibration)
-DOMAIN = 78
 
 
 def _cpu_us(fn, n: int = 3000) -> float:
@@ -75,41 +79,10 @@ def message_costs(key_dir: str) -> float:
 
 
 def _latencies(args: list[str]) -> np.ndarray:
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-
-    from tvc_bringup.ament import share_directory
-    from tvc_bringup.graph import simulation_graph
-    from tvc_bringup.latency_probe_node import LatencyProbe
-    from tvc_bringup.launcher import Graph, parse_launch_arguments
-
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    opts = parse_launch_arguments(['mode:=realtime', 'duration:=0', *args])
-    graph = Graph(simulation_graph(opts, share_directory), opts.namespace, env=env, echo=lambda line: None)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
-    probe = LatencyProbe(namespace=opts.namespace, context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(probe)
-    stop = threading.Event()
-    spinner = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
-    spinner.start()
-    graph.start()
-    try:
-        time.sleep(WARM_UP)
-        probe.sensor_arrival.clear()
-        probe.command_arrival.clear()
-        time.sleep(SECONDS)
-        lat = probe.latencies()
-    finally:
-        graph.shutdown()
-        stop.set()
-        spinner.join()
-        ex.shutdown()
-        probe.destroy_node()
-        ctx.try_shutdown()
-    return lat
+    """Sensor-to-command latencies (s) of the real-time simulation graph with ``args``, after WARM_UP."""
+    probe, _ = graph_bench.run(['mode:=realtime', 'duration:=0', *args], wall_limit=WARM_UP + SECONDS,
+                               latency_after=WARM_UP)
+    return probe.latencies()
 
 
 def main() -> None:

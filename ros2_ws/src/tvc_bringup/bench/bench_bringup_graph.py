@@ -52,7 +52,13 @@ CRITICAL_PATH = (('plant', 'valves/command'), ('estimator', SOURCE_INPUT['estima
                  ('controller', 'attitude'), ('planner', 'valves/demand'))
 
 
-def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None):
+def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, latency_after=None):
+    """Run a graph for at most ``wall_limit`` s with a latency probe; returns (probe, per-node stats).
+
+    ``sample_after``: wall s after which each process's CPU and memory are sampled;
+    ``latency_after``: wall s after which the probe's arrivals start afresh (discovery and
+    calibration left out of its latencies).
+    """
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     if stats_dir is not None:
         env[callback_stats.ENV] = str(stats_dir)
@@ -76,6 +82,10 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None):
         while time.monotonic() - t0 < wall_limit:
             if graph.wait(timeout=0.1) is not None:
                 break
+            if latency_after is not None and time.monotonic() - t0 > latency_after:
+                probe.sensor_arrival.clear()
+                probe.command_arrival.clear()
+                latency_after = None
             if sample_after is not None and cpu0 is None and time.monotonic() - t0 > sample_after:
                 cpu0 = ({n: process_stats.cpu_seconds(p.pid) for n, p in graph.procs.items()}, time.monotonic())
         if cpu0 is not None:
