@@ -13,7 +13,6 @@
   <exec_depend>tvc_interfaces</exec_depend>
   <exec_depend>tvc_runtime</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-cobs-pip</exec_depend>

@@ -69,7 +69,6 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -121,7 +120,6 @@ class SerialBridgeNode(LifecycleNode):
         if self.get_parameter('use_sim_time').value:
             raise ParamSpecError('use_sim_time: refused on the serial bridge, whose stamps are the DAQ\'s '
                                  'sampling instants on the host clock')
-        self.add_on_set_parameters_callback(_refuse_sim_time)
         self._link: SerialLink | None = None
         self._timer = None
         self._watchdog = None
@@ -409,14 +407,6 @@ class SerialBridgeNode(LifecycleNode):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [self.diagnostics()] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
-
-
-def _refuse_sim_time(params) -> SetParametersResult:
-    """Run-time ``use_sim_time:=true`` would stop the stamps (and the reader thread) at /clock: refused."""
-    for prm in params:
-        if prm.name == 'use_sim_time' and prm.value:
-            return SetParametersResult(successful=False, reason='use_sim_time is refused on the serial bridge')
-    return SetParametersResult(successful=True)
 
 
 def _start() -> SerialBridgeNode:
