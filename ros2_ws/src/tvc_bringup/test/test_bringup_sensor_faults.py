@@ -63,7 +63,8 @@ def test_implausible_encoder_is_nan_and_the_attitude_degraded(rig, executor, cou
     assert got['attitude'][-1].status == Attitude.STATUS_CALIBRATED
     tamper['encoders'] = (counts, 0)
     assert spin_until(executor, error_naming(got, 'gimbal_alpha'), timeout=10.0)
-    assert any(math.isnan(m.position[0]) for m in got['joints'])
+    # the joint states are best effort and may arrive after the diagnostics that name the fault
+    assert spin_until(executor, lambda: any(math.isnan(m.position[0]) for m in got['joints']), timeout=10.0)
     assert not any(abs(m.position[0]) > 1.0 for m in got['joints'])      # never published as valid
     assert spin_until(executor, lambda: got['attitude'][-1].status == Attitude.STATUS_DEGRADED, timeout=5.0)
     assert math.isnan(got['attitude'][-1].alpha)
