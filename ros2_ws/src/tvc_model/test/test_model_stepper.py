@@ -254,6 +254,7 @@ def test_plans_are_time_optimal(start, first, t, target, reverses):
     (SpoolMotion(0.0, 0.0, 0.0, [0.004, 0.004, 0.003, 0.004, 0.004], [A, -A, 0.0, -A, A]), 'reversal'),
     (SpoolMotion(0.0, 0.0, 10 * STEP, [0.05 / A, 0.1, 0.05 / A], [A, 0.0, -A]), 'minimum step rate'),
     (SpoolMotion(0.0, 0.0, 0.0, [math.nan], [0.0]), 'non-finite'),
+    (SpoolMotion(0.0, 0.0, 0.0, [-0.001, 0.001], [0.0, 0.0]), 'negative segment duration'),
 ])
 def test_violations_are_caught(motion, words):
     found = motion.violations(VALVE)

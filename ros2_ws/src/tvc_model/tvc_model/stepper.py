@@ -271,31 +271,35 @@ class SpoolMotion:
         def slack(limit: float) -> float:
             return limit + tol * max(1.0, abs(limit))
 
+        # Plain floats over the knot lists (a few segments: numpy's per-call cost would
+        # dominate; the plant validates every command with this).
+        times, knot_angles, velocities, accelerations = self._knots
+        durations = self.durations.tolist()
         out: list[str] = []
-        values = np.concatenate([[self.start_angle, self.start_velocity, self.target_angle],
-                                 self.durations, self.accelerations])
-        if not np.all(np.isfinite(values)):
+        values = [self.start_angle, self.start_velocity, self.target_angle, *durations, *accelerations]
+        if not all(math.isfinite(x) for x in values):
             return ['non-finite value in the profile']
-        if np.any(self.durations < 0.0):
-            out.append(f'negative segment duration {self.durations.min():.3g} s')
+        if any(d < 0.0 for d in durations):
+            out.append(f'negative segment duration {min(durations):.3g} s')
         a_max = valve.max_acceleration
-        if np.any(np.abs(self.accelerations) > slack(a_max)):
-            out.append(f'acceleration {np.abs(self.accelerations).max():.6g} rad/s^2 > {a_max} rad/s^2')
+        if any(abs(a) > slack(a_max) for a in accelerations):
+            out.append(f'acceleration {max(abs(a) for a in accelerations):.6g} rad/s^2 > {a_max} rad/s^2')
         v_cap = velocity_cap(valve)
-        if np.any(np.abs(self._velocities) > slack(v_cap)):
-            out.append(f'speed {np.abs(self._velocities).max():.6g} rad/s > {v_cap:.6g} rad/s')
+        if any(abs(v) > slack(v_cap) for v in velocities):
+            out.append(f'speed {max(abs(v) for v in velocities):.6g} rad/s > {v_cap:.6g} rad/s')
         # Extreme angles: at the knots or where the speed crosses zero in a segment.
-        angles = list(self._angles)
-        for k in np.flatnonzero((self.accelerations != 0.0) & (self.durations > 0.0)):
-            tv = -self._velocities[k] / self.accelerations[k]
-            if 0.0 < tv < self.durations[k]:
-                angles.append(self._angles[k] + 0.5 * self._velocities[k] * tv)
+        angles = list(knot_angles)
+        for k, (d, a) in enumerate(zip(durations, accelerations)):
+            if a != 0.0 and d > 0.0:
+                tv = -velocities[k] / a
+                if 0.0 < tv < d:
+                    angles.append(knot_angles[k] + 0.5 * velocities[k] * tv)
         if max(abs(x) for x in angles + [self.target_angle]) > slack(valve.stroke):
             out.append(f'angle {max(abs(x) for x in angles + [self.target_angle]):.6g} rad '
                        f'beyond the stroke {valve.stroke:.6g} rad')
-        if abs(self._velocities[-1]) > tol or abs(self._angles[-1] - self.target_angle) > tol:
-            out.append(f'does not end at rest on the target: ends at {self._angles[-1]:.9g} rad, '
-                       f'{self._velocities[-1]:.3g} rad/s, target {self.target_angle:.9g} rad')
+        if abs(velocities[-1]) > tol or abs(knot_angles[-1] - self.target_angle) > tol:
+            out.append(f'does not end at rest on the target: ends at {knot_angles[-1]:.9g} rad, '
+                       f'{velocities[-1]:.3g} rad/s, target {self.target_angle:.9g} rad')
         steps = self.target_angle / valve.step_angle
         if abs(steps - round(steps)) > tol:
             out.append(f'target {self.target_angle:.9g} rad is not a whole number of steps ({steps:.6f})')
@@ -309,14 +313,14 @@ class SpoolMotion:
             last = (ts, te, s)
         # Minimum step rate: speeds in (0, v_min) only crossed at full acceleration.
         v_min = min_step_velocity(valve)
-        for k in range(self.durations.size):
-            if self.durations[k] <= 0.0 or abs(self.accelerations[k]) >= a_max - tol * max(1.0, a_max):
+        for k, (d, a) in enumerate(zip(durations, accelerations)):
+            if d <= 0.0 or abs(a) >= a_max - tol * max(1.0, a_max):
                 continue
-            v0, v1 = self._velocities[k], self._velocities[k + 1]
+            v0, v1 = velocities[k], velocities[k + 1]
             low = 0.0 if v0 * v1 < 0.0 else min(abs(v0), abs(v1))
             if max(abs(v0), abs(v1)) > rest_v and low < v_min:
                 out.append(f'segment {k} moves at {low:.3g} rad/s, below the minimum step rate '
-                           f'({v_min:.3g} rad/s) at {self.accelerations[k]:.6g} rad/s^2 < full acceleration')
+                           f'({v_min:.3g} rad/s) at {a:.6g} rad/s^2 < full acceleration')
         return out
 
 
