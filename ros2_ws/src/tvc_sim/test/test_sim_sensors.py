@@ -283,3 +283,33 @@ def test_ideal_imu_from_the_plant_state_equals_the_joint_kinematics(joint):
         f_q, w_q = model.ideal_imu(state(q=s.q, qd=s.qd, qdd=s.qdd))
         np.testing.assert_allclose(f_state, f_q, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(w_state, w_q, rtol=1e-12, atol=1e-14)
+
+
+def _assert_same_reading(a, b):
+    for name in IMU_NAMES:
+        for field in ('accel_counts', 'gyro_counts', 'accel', 'gyro'):
+            np.testing.assert_array_equal(getattr(a.imu[name], field), getattr(b.imu[name], field))
+    for field in ('encoder_counts', 'encoder_angles', 'adc_counts', 'pressure_a', 'pressure_b',
+                  'supply_pressure', 'load_cell_counts', 'forces'):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+@pytest.mark.parametrize('joint', ['gimbaled', 'homokinetic'])
+def test_compiled_frame_equals_the_numpy_reference(joint):
+    """The compiled frame (tvc_sensor_frame) reads what the numpy code reads, code for code, along a
+    plant run with the DLPF on (its state carried across frames) and on random states that
+    saturate every converter with it off; both draw the same normals from the seed's generator."""
+    plant = PlantModel(PLATFORM, joint, 'load1')
+    fast = SensorModel(PLATFORM, seed=7, joint=joint, compiled=True)
+    reference = SensorModel(PLATFORM, seed=7, joint=joint, compiled=False)
+    for k in range(60):
+        s = plant.advance(0.02, lambda t, k=k: np.full((2, np.size(t)), 0.08 * math.sin(0.3 * k)))
+        _assert_same_reading(fast.read(s), reference.read(s))
+    fast = SensorModel(PLATFORM, seed=8, joint=joint, dlpf=False, compiled=True)
+    reference = SensorModel(PLATFORM, seed=8, joint=joint, dlpf=False, compiled=False)
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        st = state(q=rng.uniform(-0.4, 0.4, 2), qd=rng.normal(0, 30, 2), qdd=rng.normal(0, 3e3, 2),
+                   forces=rng.uniform(-2e4, 2e4, 2), pa=rng.uniform(-5e5, 5e7, 2), pb=rng.uniform(-5e5, 5e7, 2),
+                   ps=float(rng.uniform(-5e5, 5e7)))
+        _assert_same_reading(fast.read(st), reference.read(st))

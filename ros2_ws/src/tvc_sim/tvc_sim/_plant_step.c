@@ -616,3 +616,78 @@ void tvc_advance_outputs(const double *P, double *S, int n, const double *sizes,
     double th[2] = {th1[n - 1], th2[n - 1]};
     tvc_outputs(P, S, th, out);
 }
+
+/* ---------------------------------------------------------------------------------------------
+ * The DAQ frame of the sensor models (tvc_sim.sensors.SensorModel.read): the ideal IMUs
+ * (tvc_model.kinematics.PlatformKinematics.imu_at, eq. 5.1), the MPU-6050's low-pass
+ * (tvc_sim.imu_filter.FrameLowPass), the biases, the noise (standard normals drawn by the
+ * caller's generator, scaled here) and the converters (tvc_model.sensor_scaling.LinearScale)
+ * of the 21 channels, in the order and arithmetic of the Python reference.  Layouts in
+ * tvc_sim.fast_core. */
+enum { F_CHANNELS = 21, F_NOISE = 14, F_FILTERED = 12 };
+enum {
+    SP_HEIGHT = 0, SP_G = 2, SP_DLPF = 5, SP_PERIOD, SP_AREAD, SP_AFULL = SP_AREAD + 4,
+    SP_GREAD = SP_AFULL + 8, SP_GFULL = SP_GREAD + 4, SP_LSB = SP_GFULL + 8,
+    SP_OFFSET = SP_LSB + F_CHANNELS, SP_CMIN = SP_OFFSET + F_CHANNELS, SP_CMAX = SP_CMIN + F_CHANNELS,
+    SP_SIMIN = SP_CMAX + F_CHANNELS, SP_SIMAX = SP_SIMIN + F_CHANNELS, SP_BIAS = SP_SIMAX + F_CHANNELS,
+    SP_SIGMA = SP_BIAS + F_CHANNELS, SP_ORDER = SP_SIGMA + F_NOISE, SP_COUNT = SP_ORDER + F_NOISE
+};
+enum { SS_X = 0, SS_U = 2 * F_FILTERED, SS_STARTED = SS_U + F_FILTERED, SS_COUNT };
+
+/* sizes of the sensor parameter (0) and sensor state (1) arrays */
+int tvc_sensor_layout(int which) { return which == 0 ? SP_COUNT : SS_COUNT; }
+
+/* one frame of the bank of second-order low-passes (FrameLowPass.__call__), channels [c0, c0 + 6) */
+static void low_pass(const double *P, double *S, int c0, const double *rd, const double *full, double *v)
+{
+    for (int c = c0; c < c0 + 6; ++c) {
+        double u = v[c], *x = S + SS_X + 2 * c, *up = S + SS_U + c;
+        if (S[SS_STARTED] == 0.0) {          /* at rest on the first input */
+            x[0] = u; x[1] = 0.0; *up = u;
+            continue;
+        }
+        double z[4] = {x[0], x[1], *up, (u - *up) / P[SP_PERIOD]};
+        v[c] = z[0] * rd[0] + z[1] * rd[1] + z[2] * rd[2] + z[3] * rd[3];
+        x[0] = z[0] * full[0] + z[1] * full[1] + z[2] * full[2] + z[3] * full[3];
+        x[1] = z[0] * full[4] + z[1] * full[5] + z[2] * full[6] + z[3] * full[7];
+        *up = u;
+    }
+}
+
+/* in: F_T_S[9] (row-major), omega[3], omega_dot[3] (S), alpha, beta, p_A[2], p_B[2], p_s, forces[2];
+ * noise: F_NOISE standard normals; out: codes[21] (as doubles), then their SI values[21]. */
+void tvc_sensor_frame(const double *P, double *S, const double *in, const double *noise, double *out)
+{
+    const double *t = in, *w = in + 9, *wd = in + 12, *g = P + SP_G;
+    double v[F_CHANNELS];
+    /* (w_dot~ + w~ w~) z per metre of height, and S g = F_T_S^T g (eq. 5.1) */
+    double pm[3] = {wd[1] + w[2] * w[0], -wd[0] + w[2] * w[1], -(w[1] * w[1]) - w[0] * w[0]};
+    double gs[3] = {t[0] * g[0] + t[3] * g[1] + t[6] * g[2], t[1] * g[0] + t[4] * g[1] + t[7] * g[2],
+                    t[2] * g[0] + t[5] * g[1] + t[8] * g[2]};
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 3; ++j) {
+            v[3 * i + j] = P[SP_HEIGHT + i] * pm[j] - gs[j];
+            v[6 + 3 * i + j] = w[j];
+        }
+    if (P[SP_DLPF] != 0.0) {
+        low_pass(P, S, 0, P + SP_AREAD, P + SP_AFULL, v);
+        low_pass(P, S, 6, P + SP_GREAD, P + SP_GFULL, v);
+        S[SS_STARTED] = 1.0;
+    }
+    v[12] = in[15]; v[13] = in[16];                                   /* encoders */
+    v[14] = in[17]; v[15] = in[19]; v[16] = in[18]; v[17] = in[20];   /* HA1 A, B, HA2 A, B */
+    v[18] = in[21]; v[19] = in[22]; v[20] = in[23];                   /* supply, load cells */
+    for (int c = 0; c < F_CHANNELS; ++c)
+        v[c] += P[SP_BIAS + c];
+    for (int k = 0; k < F_NOISE; ++k)
+        v[(int)P[SP_ORDER + k]] += noise[k] * P[SP_SIGMA + k];
+    for (int c = 0; c < F_CHANNELS; ++c) {
+        double x = v[c], lo = P[SP_CMIN + c], hi = P[SP_CMAX + c];
+        x = x < P[SP_SIMIN + c] ? P[SP_SIMIN + c] : x;
+        x = x > P[SP_SIMAX + c] ? P[SP_SIMAX + c] : x;
+        double code = rint((x - P[SP_OFFSET + c]) / P[SP_LSB + c]);
+        code = !(code >= lo) ? lo : code > hi ? hi : code;            /* NaN (not allowed) saturates low */
+        out[c] = code;
+        out[F_CHANNELS + c] = P[SP_OFFSET + c] + P[SP_LSB + c] * code;
+    }
+}

@@ -33,6 +33,18 @@ total), kinetic and potential energy, spare, the orientation quaternion (x, y,
 z, w; w >= 0).  ``tvc_advance_outputs`` is ``tvc_advance`` followed by
 ``tvc_outputs`` at the last spool angles: one control period in one call, so
 the per-period cost is one crossing of the ctypes boundary.
+
+``tvc_sensor_frame(P, S, in, noise, out)`` is the DAQ frame of
+:class:`tvc_sim.sensors.SensorModel` (one call per frame).  Its parameter
+array (``tvc_sensor_layout(0)`` doubles): IMU heights[2], gravity[3], DLPF on,
+frame period, the accelerometer filter's read row[4] and full rows[2x4], the
+gyroscope's the same, then per channel of the frame (21): lsb, offset,
+count_min, count_max, si_min, si_max, bias (seven blocks of 21), the noise
+sigmas[14] and the channel of each standard normal[14].  State
+(``tvc_sensor_layout(1)``): the 12 filters' x[12x2], their last inputs[12],
+started.  ``in`` (24): F_T_S[3x3], omega[3], omega_dot[3], alpha, beta,
+p_A[2], p_B[2], p_s, forces[2]; ``noise``: the 14 standard normals;
+``out`` (42): the codes, then their SI values.
 """
 
 from __future__ import annotations
@@ -126,6 +138,10 @@ def _build() -> ctypes.CDLL:
     lib.tvc_advance_outputs.argtypes = [_DOUBLES, _DOUBLES, ctypes.c_int, _DOUBLES, _DOUBLES, _DOUBLES,
                                         _DOUBLES]
     lib.tvc_advance_outputs.restype = None
+    lib.tvc_sensor_layout.argtypes = [ctypes.c_int]
+    lib.tvc_sensor_layout.restype = ctypes.c_int
+    lib.tvc_sensor_frame.argtypes = [_DOUBLES] * 5
+    lib.tvc_sensor_frame.restype = None
     return lib
 
 

@@ -40,7 +40,11 @@ pressures, load cells) go through one :class:`tvc_model.sensor_scaling.LinearSca
 whose limits are per-channel arrays, and the frame's noise is one draw of
 standard normals in the generator's order (lower IMU accelerometer and gyro,
 upper IMU, load cells), scaled per channel; the readings are those of
-converting each sensor on its own.
+converting each sensor on its own.  The frame after the draw (ideal IMUs,
+filter, biases, noise scaling, converters) runs in the compiled core
+(:mod:`tvc_sim.fast_core`, ``tvc_sensor_frame``) when it can be built; this
+module's numpy code is its reference (``compiled=False``), and the readings
+of the two agree (test_sim_sensors.py).
 """
 
 from __future__ import annotations
@@ -54,6 +58,7 @@ from tvc_model.params import Platform
 from tvc_model.sensor_calibration import IMU_NAMES, SensorCalibration
 from tvc_model.sensor_scaling import ADC_CHANNEL_COUNT, ADC_CHANNELS, LinearScale, SensorScaling
 
+from . import fast_core
 from .imu_filter import FrameLowPass
 
 # The frame's channels, in the order of SensorModel's stacked scale.
@@ -144,6 +149,9 @@ class SensorModel:
     dlpf : bool
         Pass the IMU signals through the digital low-pass filter (False:
         instantaneous samples, for measuring what the filter does).
+    compiled : bool or None
+        Convert the frame in the compiled core (:mod:`tvc_sim.fast_core`):
+        None when it can be built, False never (the numpy reference), True requires it.
 
     Attributes
     ----------
@@ -160,7 +168,8 @@ class SensorModel:
         Encoder reading minus the true (alpha, beta), rad.
     """
 
-    def __init__(self, platform: Platform, seed: int, joint: str, dlpf: bool = True):
+    def __init__(self, platform: Platform, seed: int, joint: str, dlpf: bool = True,
+                 compiled: bool | None = None):
         self.kinematics = PlatformKinematics(platform, joint)
         self.scaling = SensorScaling(platform)
         self.calibration = SensorCalibration.of(platform)
@@ -186,6 +195,38 @@ class SensorModel:
         self._noise_sigma = np.concatenate([np.full(3, s.imu.accel_noise_sigma), np.full(3, s.imu.gyro_noise_sigma),
                                             np.full(3, s.imu.accel_noise_sigma), np.full(3, s.imu.gyro_noise_sigma),
                                             np.full(2, s.load_cell.noise)])
+        self._lib = None if compiled is False else fast_core.load()
+        if compiled and self._lib is None:
+            raise RuntimeError('the compiled sensor frame could not be built (no C compiler?)')
+        if self._lib is not None:
+            self._params = self._pack_parameters(g.gravity, period)
+            self._state = np.zeros(self._lib.tvc_sensor_layout(1))
+            self._in = np.empty(24)
+            self._out = np.empty(2 * _CHANNELS)
+            self._ptr = tuple(a.ctypes.data for a in (self._params, self._state, self._in, self._out))
+
+    def _pack_parameters(self, gravity, period: float) -> np.ndarray:
+        """Parameter array of the compiled frame (layout in :mod:`tvc_sim.fast_core`)."""
+        on = self._filters is not None
+        filters = [np.concatenate([f._read, f._full.ravel()]) if on else np.zeros(12)
+                   for f in (self._filters or (None, None))]
+        sc = self._frame_scale
+        values = np.concatenate([self.heights, np.asarray(gravity, float), [float(on), period], *filters,
+                                 *(np.asarray(getattr(sc, f), float) for f in
+                                   ('lsb', 'offset', 'count_min', 'count_max', 'si_min', 'si_max')),
+                                 self._bias, self._noise_sigma, _NOISE_ORDER.astype(float)])
+        if values.size != self._lib.tvc_sensor_layout(0):
+            raise RuntimeError(f'sensor parameter layout mismatch: {values.size} != '
+                               f'{self._lib.tvc_sensor_layout(0)}')
+        return values
+
+    def _motion(self, state) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``F_T_S`` (3, 3), omega and omega_dot (3,) in S of ``state`` (see :meth:`ideal_imu`)."""
+        if getattr(state, 'omega_dot', None) is None:
+            k = self.kinematics
+            return (k.joint.rotation(state.q), k.angular_velocity(state.q, state.qd),
+                    k.angular_acceleration(state.q, state.qd, state.qdd))
+        return state.rotation, state.omega, state.omega_dot
 
     def ideal_imu(self, state) -> tuple[np.ndarray, np.ndarray]:
         """Noise-free readings in S of both IMUs: specific forces (2, 3), m/s^2, one row per
@@ -195,9 +236,7 @@ class SensorModel:
         ``omega``, ``omega_dot``); a state with only the joint coordinates ``q, qd, qdd`` gets
         it from the joint's kinematics.
         """
-        if getattr(state, 'omega_dot', None) is None:
-            return self.kinematics.imu(state.q, state.qd, state.qdd, self.heights)
-        return self.kinematics.imu_at(state.rotation, state.omega, state.omega_dot, self.heights)
+        return self.kinematics.imu_at(*self._motion(state), self.heights)
 
     def imu_signals(self, state) -> tuple[np.ndarray, np.ndarray]:
         """Noise- and bias-free IMU signals at ``state`` after the DLPF (when on).
@@ -229,6 +268,8 @@ class SensorModel:
         -------
         SensorReading
         """
+        if self._lib is not None:
+            return self._read_compiled(state)
         forces, rates = self.imu_signals(state)
         v = np.empty(_CHANNELS)
         v[_ACCEL], v[_GYRO] = forces.ravel(), rates.ravel()
@@ -238,7 +279,22 @@ class SensorModel:
         v += self._bias       # reading = truth + bias (SensorCalibration's convention), then + noise
         v[_NOISE_ORDER] += self._rng.standard_normal(_NOISE_ORDER.size) * self._noise_sigma
         counts = self._frame_scale.to_counts(v)
-        si = self._frame_scale.to_si(counts)
+        return self._reading(counts, self._frame_scale.to_si(counts))
+
+    def _read_compiled(self, state) -> SensorReading:
+        """:meth:`read` in the compiled core: the same draw of the generator, the same frame."""
+        x = self._in
+        x[0:9], x[9:12], x[12:15] = (np.asarray(a, float).ravel() for a in self._motion(state))
+        x[15], x[16] = state.alpha, state.beta
+        x[17:19], x[19:21], x[21], x[22:24] = (state.pressure_a, state.pressure_b, state.supply_pressure,
+                                               state.forces)
+        noise = self._rng.standard_normal(_NOISE_ORDER.size)
+        params, st, inp, out = self._ptr
+        self._lib.tvc_sensor_frame(params, st, inp, noise.ctypes.data, out)
+        return self._reading(self._out[:_CHANNELS].astype(np.int64), self._out[_CHANNELS:].copy())
+
+    def _reading(self, counts: np.ndarray, si: np.ndarray) -> SensorReading:
+        """The frame's codes and their SI values (21 channels) as a :class:`SensorReading`."""
         imu = {name: ImuReading(counts[a], counts[g], si[a], si[g]) for name, a, g in _IMU_CHANNELS}
         adc = np.zeros(ADC_CHANNEL_COUNT, dtype=np.int64)
         adc[_ADC_INDEX] = counts[_PRESSURE]
