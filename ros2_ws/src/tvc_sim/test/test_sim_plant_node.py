@@ -6,10 +6,10 @@ import time
 
 import numpy as np
 import pytest
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from tvc_interfaces.msg import ActuatorState, GroundTruth, SpoolProfile, ValveCommand
@@ -323,14 +323,14 @@ def test_seal_limit_exceedance_is_an_error_on_diagnostics(node_factory, executor
 
 
 def test_ground_truth_message_refilled_from_each_state():
-    """The one GroundTruth message the plant refills carries each new state's values (the
+    """The one serialised GroundTruth the plant refills carries each new state's values (the
     quaternion is the rotation's), nothing left over from the previous one."""
     plant = PlantModel(load_platform(), 'homokinetic', 'load1')
     build = GroundTruthMessages('base_link')
     for k in range(3):
         s = plant.advance(0.02, lambda t, k=k: np.full((2, np.size(t)), 0.1 * (k + 1)))
-        g = build(s, Time(sec=k, nanosec=5))
-        assert g.header.stamp.sec == k and g.header.frame_id == 'base_link'
+        g = deserialize_message(build(s, k, 5), GroundTruth)
+        assert (g.header.stamp.sec, g.header.stamp.nanosec) == (k, 5) and g.header.frame_id == 'base_link'
         assert g.attitude.header.stamp.sec == k and g.attitude.source == g.attitude.SOURCE_GROUND_TRUTH
         q = g.attitude.orientation
         assert [q.x, q.y, q.z, q.w] == pytest.approx(quaternion_from_matrix(s.rotation).tolist(), abs=1e-15)

@@ -1,17 +1,29 @@
-"""The simulator's ground truth as a ``tvc_interfaces/GroundTruth`` message (no rclpy)."""
+"""The simulator's ground truth as a serialised ``tvc_interfaces/GroundTruth`` message."""
 
 from __future__ import annotations
 
 import numpy as np
 from tvc_interfaces.msg import GroundTruth
 
+from tvc_sim.cdr_template import CdrTemplate
+
+_PAIRS = ('actuator_length', 'actuator_velocity', 'actuator_force', 'friction_force', 'spool_angle',
+          'pressure_a', 'pressure_b', 'at_end_stop')
+#: The fields that change from one state to the next, in the message's order.
+DYNAMIC = ('header.stamp.sec', 'header.stamp.nanosec', 'attitude.header.stamp.sec', 'attitude.header.stamp.nanosec',
+           'attitude.theta', 'attitude.phi', 'attitude.alpha', 'attitude.beta',
+           *(f'attitude.orientation.{c}' for c in 'xyzw'), *(f'attitude.angular_velocity.{c}' for c in 'xyz'),
+           'attitude.spin_rate', *(f'rotation_vector.{c}' for c in 'xyz'), *(f'table_centre.{c}' for c in 'xyz'),
+           *(f'{name}[{i}]' for name in _PAIRS for i in (0, 1)),
+           'base_moment_z', 'kinetic_energy', 'potential_energy')
+
 
 class GroundTruthMessages:
-    """Builds ``sim/ground_truth`` from plant states, filling one message object again each time.
+    """Serialises ``sim/ground_truth`` from plant states into one message template.
 
-    The message is serialised when published, so refilling it is safe and
-    spares the construction of its nine sub-messages per step; the
-    fixed-size ``float64[2]`` fields take float64 arrays as they are.
+    The constant fields (frame ids, the source) are set once; each state's
+    numbers are written into the serialised form (:class:`tvc_sim.cdr_template.CdrTemplate`),
+    which a publisher sends as it is.
 
     Parameters
     ----------
@@ -20,45 +32,24 @@ class GroundTruthMessages:
     """
 
     def __init__(self, frame_id: str):
-        g = self._msg = GroundTruth()
+        g = GroundTruth()
         g.header.frame_id = frame_id
         g.attitude.header.frame_id = frame_id
         g.attitude.source = g.attitude.SOURCE_GROUND_TRUTH
+        self._template = CdrTemplate(g, DYNAMIC)
 
-    def __call__(self, s, stamp) -> GroundTruth:
-        """The message of the plant state ``s`` (:class:`tvc_sim.plant_model.PlantState`) stamped ``stamp``."""
-        g = self._msg
-        g.header.stamp = stamp
-        att = g.attitude
-        att.header.stamp = stamp
-        att.theta, att.phi = float(s.theta), float(s.phi)
-        att.alpha, att.beta = float(s.alpha), float(s.beta)
-        qx, qy, qz, qw = np.asarray(s.orientation, float).tolist()
-        o = att.orientation
-        o.x, o.y, o.z, o.w = qx, qy, qz, qw
-        w = att.angular_velocity
-        w.x, w.y, w.z = np.asarray(s.omega, float).tolist()
-        att.spin_rate = float(s.spin_rate)
-        q0, q1 = np.asarray(s.q, float).tolist()
-        r = g.rotation_vector
-        r.x, r.y, r.z = q0, q1, 0.0
-        c = g.table_centre
-        c.x, c.y, c.z = np.asarray(s.table_centre, float).tolist()
-        g.actuator_length = _pair(s.lengths)
-        g.actuator_velocity = _pair(s.velocities)
-        g.actuator_force = _pair(s.forces)
-        g.friction_force = _pair(s.friction)
-        g.spool_angle = _pair(s.spool)
-        g.pressure_a = _pair(s.pressure_a)
-        g.pressure_b = _pair(s.pressure_b)
-        g.at_end_stop = [bool(x) for x in s.at_end_stop]
-        g.base_moment_z = float(s.base_moment_z)
-        g.kinetic_energy = float(s.kinetic_energy)
-        g.potential_energy = float(s.potential_energy)
-        return g
+    def __call__(self, s, sec: int, nanosec: int) -> bytes:
+        """The serialised message of the plant state ``s`` (:class:`tvc_sim.plant_model.PlantState`),
+        stamped ``sec``, ``nanosec``; the rotation vector is ``(q0, q1, 0)``."""
+        return self._template(
+            sec, nanosec, sec, nanosec, float(s.theta), float(s.phi), float(s.alpha), float(s.beta),
+            *_floats(s.orientation), *_floats(s.omega), float(s.spin_rate), *_floats(s.q), 0.0,
+            *_floats(s.table_centre), *_floats(s.lengths), *_floats(s.velocities), *_floats(s.forces),
+            *_floats(s.friction), *_floats(s.spool), *_floats(s.pressure_a), *_floats(s.pressure_b),
+            *(bool(x) for x in s.at_end_stop), float(s.base_moment_z), float(s.kinetic_energy),
+            float(s.potential_energy))
 
 
-def _pair(values) -> np.ndarray:
-    """A ``float64[2]`` field's value: a contiguous float64 array of shape (2,) (the setter's fast path)."""
-    return np.ascontiguousarray(values, dtype=np.float64).reshape(2)
-
+def _floats(values) -> list[float]:
+    """An array-like's entries as Python floats."""
+    return np.asarray(values, dtype=float).ravel().tolist()

@@ -36,13 +36,14 @@ from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
-from tvc_runtime.stamps import from_ns, header_ns
+from tvc_runtime.stamps import NS_PER_S, header_ns
 from tvc_sim.ground_truth import GroundTruthMessages
 from tvc_sim.lockstep import Lockstep
 from tvc_sim.plant_params import plant_spec
 from tvc_sim.plant_run import PlantRun
 from tvc_sim.realtime import Realtime
 from tvc_sim.sensors import IMU_NAMES, SensorModel
+from tvc_sim.set_messages import SetMessages
 from tvc_sim.start_handshake import loop_connected, node_subscription_pairs
 
 REOFFER_PERIOD = 0.5    # wall s between offers of set 0 at the lock-step start
@@ -86,7 +87,7 @@ class PlantNode(Node):
         self.lockstep = Lockstep(self.run, p['start_timeout'])
         self.realtime = Realtime(self.run)
         self.sensors = SensorModel(self.platform, p['seed'], self.joint)
-        self._messages = hw.HardwareMessages(*SensorScaling(self.platform).imu_variances())
+        self._messages = SetMessages(*SensorScaling(self.platform).imu_variances())
         self._truth = GroundTruthMessages(hw.BASE_FRAME)
         self.finished = False
         self._reading = None           # (stamp ns, SensorReading) of the last set published
@@ -220,22 +221,23 @@ class PlantNode(Node):
     # ------------------------------------------------------------------ messages
     def _publish_set(self, stamp_ns: int) -> None:
         """/clock (lockstep), then the sensor set and the ground truth, all stamped ``stamp_ns``."""
-        stamp = from_ns(stamp_ns)
+        sec, nanosec = divmod(stamp_ns, NS_PER_S)
         self.run.published_stamp_ns = stamp_ns
         if self._pub_clock is not None:
-            self._pub_clock.publish(Clock(clock=stamp))
+            self._pub_clock.publish(self._messages.clock(sec, nanosec))
         state = self.run.model.state
         # a re-offered set (same stamp: the start handshake) repeats the same readings
         if self._reading is None or self._reading[0] != stamp_ns:
             self._reading = (stamp_ns, self.sensors.read(state))
         r, msgs = self._reading[1], self._messages
         for name in IMU_NAMES:
-            self._pubs[name].publish(msgs.imu(name, stamp, r.imu[name].gyro, r.imu[name].accel))
+            imu = r.imu[name]
+            self._pubs[name].publish(msgs.imu(name, sec, nanosec, imu.gyro.tolist(), imu.accel.tolist()))
         if 'joints' in self._pubs:
-            self._pubs['joints'].publish(msgs.joints(stamp, r.encoder_angles))
-        self._pubs['actuators'].publish(msgs.actuators(stamp, r.pressure_a, r.pressure_b,
-                                                       r.supply_pressure, r.forces))
-        self._pub_truth.publish(self._truth(state, stamp))
+            self._pubs['joints'].publish(msgs.joints(sec, nanosec, r.encoder_angles.tolist()))
+        self._pubs['actuators'].publish(msgs.actuators(sec, nanosec, r.pressure_a.tolist(), r.pressure_b.tolist(),
+                                                       r.supply_pressure, r.forces.tolist()))
+        self._pub_truth.publish(self._truth(state, sec, nanosec))
 
     def publish_diagnostics(self) -> None:
         """Publish the run's counters and compute times on /diagnostics (about 1 Hz, and once at the end)."""
