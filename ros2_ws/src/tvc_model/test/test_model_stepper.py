@@ -453,3 +453,16 @@ def test_scalar_state_equals_the_array_state():
         t0 += float(rng.uniform(0.005, 0.05))
     rest = SpoolMotion.at_rest(0.3)
     assert rest.state(1.0) == (0.3, 0.0) and rest.state(np.array([1.0]))[0][0] == 0.3
+
+
+def test_angles_at_many_times_equal_the_state_at_each():
+    """SpoolMotion.angles (one walk along the knots) gives state()'s angle at every time, exactly:
+    before the start, on the knots, after the end, ascending or not, rest segments included."""
+    rng = np.random.default_rng(2)
+    planner = StepperPlanner(VALVE)
+    motions = [planner.plan(0.02 * k, float(rng.uniform(-0.2, 0.2))) for k in range(40)]
+    motions += [SpoolMotion(0.0, 0.0, 0.0, [0.004, 0.0, 0.003, 0.004], [A, -A, 0.0, -A]), SpoolMotion.at_rest(STEP)]
+    for m in motions:
+        times = np.sort(rng.uniform(-0.01, 1.2 * m.duration() + 0.01, 30)).tolist()
+        times += [0.0, *np.cumsum(m.durations).tolist()] + rng.uniform(-0.01, 0.05, 8).tolist()
+        assert m.angles(times) == [m.state(t)[0] for t in times]

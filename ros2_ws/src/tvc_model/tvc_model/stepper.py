@@ -192,6 +192,29 @@ class SpoolMotion:
         acc = accelerations[k]
         return angles[k] + velocities[k] * dt + 0.5 * acc * dt * dt, velocities[k] + acc * dt
 
+    def angles(self, times: list[float]) -> list[float]:
+        """Spool angles (rad) at ``times`` (s after the start), in float arithmetic.
+
+        Each is :meth:`state`'s angle at that time, term for term; one walk along the knots
+        serves ascending times (the plant evaluates a period's sub-step ends with it).
+        """
+        knots, angles, velocities, accelerations = self._knots
+        n, end, target = len(accelerations), knots[-1], self.target_angle
+        out, k, last = [], 0, -math.inf
+        for t in times:
+            if n == 0 or t >= end:
+                out.append(target)
+                continue
+            if t < last:                    # not ascending: walk again from the start
+                k = 0
+            last = t
+            while k + 1 < n and knots[k + 1] <= t:
+                k += 1
+            dt = max(t - knots[k], 0.0)
+            acc = accelerations[k]
+            out.append(angles[k] + velocities[k] * dt + 0.5 * acc * dt * dt)
+        return out
+
     def truncated(self, duration: float) -> SpoolMotion:
         """The first ``duration`` s of this motion, as executed before a new plan replaces it.
 

@@ -62,10 +62,10 @@ class SpoolSchedule:
         if tt.ndim == 0:
             return self.state(float(tt))[0]
         if len(self._entries) == 1:
-            # one motion in force (the usual case): its scalar path per time, cheaper than
-            # numpy's per-call cost on a period's dozen sub-step times; the same arithmetic
+            # one motion in force (the usual case): its float walk over a period's dozen
+            # sub-step times, cheaper than numpy's per-call cost; the same arithmetic
             start, motion = self._entries[0]
-            return np.array([motion.state(x)[0] for x in (tt - start).ravel().tolist()]).reshape(tt.shape)
+            return np.array(motion.angles((tt - start).ravel().tolist())).reshape(tt.shape)
         starts = np.array([start for start, _ in self._entries])
         active = np.maximum(np.searchsorted(starts, tt, side='right') - 1, 0)
         out = np.empty(tt.shape)
