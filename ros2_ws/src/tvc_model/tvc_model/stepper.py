@@ -153,7 +153,7 @@ class SpoolMotion:
 
     def duration(self) -> float:
         """Time from the start until the spool rests at the target, s."""
-        return float(self._times[-1])
+        return self._knots[0][-1]
 
     def state(self, t: float | np.ndarray) -> tuple[float | np.ndarray, float | np.ndarray]:
         """Spool angle (rad) and speed (rad/s) at ``t`` s after the start.
@@ -300,16 +300,16 @@ class SpoolMotion:
         durations = self.durations.tolist()
         out: list[str] = []
         values = [self.start_angle, self.start_velocity, self.target_angle, *durations, *accelerations]
-        if not all(math.isfinite(x) for x in values):
+        if not all(map(math.isfinite, values)):
             return ['non-finite value in the profile']
-        if any(d < 0.0 for d in durations):
+        if durations and min(durations) < 0.0:
             out.append(f'negative segment duration {min(durations):.3g} s')
         a_max = valve.max_acceleration
-        if any(abs(a) > slack(a_max) for a in accelerations):
-            out.append(f'acceleration {max(abs(a) for a in accelerations):.6g} rad/s^2 > {a_max} rad/s^2')
-        v_cap = velocity_cap(valve)
-        if any(abs(v) > slack(v_cap) for v in velocities):
-            out.append(f'speed {max(abs(v) for v in velocities):.6g} rad/s > {v_cap:.6g} rad/s')
+        if accelerations and max(map(abs, accelerations)) > slack(a_max):      # finite: max is exact
+            out.append(f'acceleration {max(map(abs, accelerations)):.6g} rad/s^2 > {a_max} rad/s^2')
+        v_cap, v_peak = velocity_cap(valve), max(map(abs, velocities))
+        if v_peak > slack(v_cap) or v_peak != v_peak:                         # NaN: an overflowed knot
+            out.append(f'speed {v_peak:.6g} rad/s > {v_cap:.6g} rad/s')
         # Extreme angles: at the knots or where the speed crosses zero in a segment.
         angles = list(knot_angles)
         for k, (d, a) in enumerate(zip(durations, accelerations)):
@@ -317,8 +317,9 @@ class SpoolMotion:
                 tv = -velocities[k] / a
                 if 0.0 < tv < d:
                     angles.append(knot_angles[k] + 0.5 * velocities[k] * tv)
-        if max(abs(x) for x in angles + [self.target_angle]) > slack(valve.stroke):
-            out.append(f'angle {max(abs(x) for x in angles + [self.target_angle]):.6g} rad '
+        angles.append(self.target_angle)
+        if max(map(abs, angles)) > slack(valve.stroke):
+            out.append(f'angle {max(map(abs, angles)):.6g} rad '
                        f'beyond the stroke {valve.stroke:.6g} rad')
         if abs(velocities[-1]) > tol or abs(knot_angles[-1] - self.target_angle) > tol:
             out.append(f'does not end at rest on the target: ends at {knot_angles[-1]:.9g} rad, '

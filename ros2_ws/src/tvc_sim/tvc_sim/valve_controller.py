@@ -28,6 +28,7 @@ No ROS import.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,7 +105,7 @@ class ValveController:
             return None
         run = self._from_state(motion, p, v)
         end = run.duration()
-        end_p, end_v = run.state(np.nextafter(end, 0.0)) if end > 0.0 else (p, v)
+        end_p, end_v = run.state(math.nextafter(end, 0.0)) if end > 0.0 else (p, v)
         if abs(end_p - run.target_angle) <= tol.angle and abs(end_v) <= tol.velocity:
             return run
         return None
