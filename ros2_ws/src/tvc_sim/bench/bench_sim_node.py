@@ -11,12 +11,18 @@ Prints ``plant_node_step_compute_p50``, ``..._p99`` (wall ms per step, what
 the real-time margin depends on; sensitive to other load on the machine),
 ``plant_node_step_cpu_p50``, ``..._p99`` (CPU ms of the executing thread per
 step, insensitive to preemption) and the lock-step real-time factor of the
-whole in-process loop.
+whole in-process loop.  A second run times the parts of the step (thread CPU
+per step, p50, in us: ``plant_node_part_<part>_cpu_p50``): the command's
+validation, the valve controllers, the spool schedules, the compiled core's
+call with the state it returns, the sensor frame, the set's messages, the
+ground truth and the publishes; the timers wrap the parts, so that run's
+total is not the figure above.
 """
 
 import math
 import os
 import time
+from collections import defaultdict
 
 import numpy as np
 import rclpy
@@ -31,6 +37,7 @@ from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_runtime.stamps import header_seconds
 from tvc_model.stepper import StepperPlanner
+from tvc_sim import ground_truth, plant_model, plant_run, sensors, set_messages
 from tvc_sim.plant_node import PlantNode
 from tvc_testing.fixtures import next_domain_id
 
@@ -97,6 +104,65 @@ def run(joint: str, fluid: str) -> tuple[np.ndarray, np.ndarray, float, dict]:
         ctx.try_shutdown()
 
 
+#: part -> (class, method) timed in the breakdown run
+PARTS = {
+    'validate': (plant_run.PlantRun, 'motions'),
+    'valves': (plant_run.PlantRun, 'execute'),
+    'spool_schedule': (plant_model.PlantModel, '_spool_angles'),
+    'core_call': (plant_model.PlantModel, '_advance_compiled'),
+    'sensors': (sensors.SensorModel, 'read'),
+    'set_messages': (set_messages.SetMessages, ('clock', 'imu', 'joints', 'actuators')),
+    'ground_truth': (ground_truth.GroundTruthMessages, '__call__'),
+}
+
+
+def breakdown(joint: str, fluid: str) -> dict:
+    """Thread CPU us per step of each part (:data:`PARTS`, and the plant's publishes), p50 over the run."""
+    spent = defaultdict(int)
+    originals = []
+
+    def timed(cls, name, part):
+        raw = cls.__dict__[name]
+        f = raw.__func__ if isinstance(raw, staticmethod) else raw
+
+        def wrapper(*args, **kwargs):
+            t = time.thread_time_ns()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                spent[part] += time.thread_time_ns() - t
+        originals.append((cls, name, raw))
+        setattr(cls, name, staticmethod(wrapper) if isinstance(raw, staticmethod) else wrapper)
+
+    for part, (cls, names) in PARTS.items():
+        for name in (names,) if isinstance(names, str) else names:
+            timed(cls, name, part)
+    per_step = defaultdict(list)
+    step = PlantNode._advance_lockstep
+    publish_set = PlantNode._publish_set
+
+    def advance(self, profiles):
+        spent.clear()
+        step(self, profiles)
+        for part in [*PARTS, 'publish']:
+            per_step[part].append(spent[part] * 1e-3)
+
+    def publish_all(self, stamp_ns):       # the set's publishes: what _publish_set spends outside the parts
+        t = time.thread_time_ns()
+        before = spent['sensors'] + spent['set_messages'] + spent['ground_truth']
+        publish_set(self, stamp_ns)
+        inside = spent['sensors'] + spent['set_messages'] + spent['ground_truth'] - before
+        spent['publish'] += time.thread_time_ns() - t - inside
+    PlantNode._advance_lockstep, PlantNode._publish_set = advance, publish_all
+    try:
+        run(joint, fluid)
+    finally:
+        PlantNode._advance_lockstep, PlantNode._publish_set = step, publish_set
+        for cls, name, raw in originals:
+            setattr(cls, name, raw)
+    return {part: float(np.percentile(v, 50)) for part, v in per_step.items()}
+
+
 def main():
     times, cpu, rtf, stats = run('gimbaled', 'incompressible')
     if stats['missed'] or stats['rejected'] or stats['resynchronised']:
@@ -106,6 +172,8 @@ def main():
     print(f'plant_node_step_cpu_p50: {np.percentile(cpu, 50) * 1e3:.3f} ms')
     print(f'plant_node_step_cpu_p99: {np.percentile(cpu, 99) * 1e3:.3f} ms')
     print(f'plant_node_lockstep_loop_rtf: {rtf:.2f} x')
+    for part, us in breakdown('gimbaled', 'incompressible').items():
+        print(f'plant_node_part_{part}_cpu_p50: {us:.1f} us')
 
 
 if __name__ == '__main__':
