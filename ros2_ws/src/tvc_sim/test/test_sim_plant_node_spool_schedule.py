@@ -74,3 +74,17 @@ def test_same_direction_retarget_needs_no_dwell_and_null_is_idempotent():
     assert s3.plans[1][0] == pytest.approx(m.duration())  # straight after, no dwell
     assert trajectory_violations(s3.plans, VALVE) == []
     assert math.isclose(s3.target, 60 * STEP)
+
+
+def test_angles_at_a_list_of_times_equal_angle_with_one_or_several_motions():
+    """The list path the plant's period takes (SpoolSchedule.angles) is angle() itself, with the
+    one motion of a command in force and with a return to null appended after it."""
+    planner = StepperPlanner(VALVE)
+    schedule = SpoolSchedule(VALVE)
+    schedule.command(0.1, planner.plan(0.1, 40 * VALVE.step_angle))
+    times = np.linspace(0.09, 0.2, 23)
+    assert schedule.angles(times.tolist()) == [schedule.angle(float(t)) for t in times]
+    schedule.retarget(0.12, 0.0)
+    assert len(schedule.plans) == 2
+    assert schedule.angles(times.tolist()) == schedule.angle(times).tolist()
+    assert schedule.angles(times.tolist()) == [schedule.angle(float(t)) for t in times]

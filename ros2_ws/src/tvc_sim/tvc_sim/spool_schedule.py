@@ -62,10 +62,7 @@ class SpoolSchedule:
         if tt.ndim == 0:
             return self.state(float(tt))[0]
         if len(self._entries) == 1:
-            # one motion in force (the usual case): its float walk over a period's dozen
-            # sub-step times, cheaper than numpy's per-call cost; the same arithmetic
-            start, motion = self._entries[0]
-            return np.array(motion.angles((tt - start).ravel().tolist())).reshape(tt.shape)
+            return np.array(self.angles(tt.ravel().tolist())).reshape(tt.shape)
         starts = np.array([start for start, _ in self._entries])
         active = np.maximum(np.searchsorted(starts, tt, side='right') - 1, 0)
         out = np.empty(tt.shape)
@@ -74,6 +71,18 @@ class SpoolSchedule:
             start, motion = self._entries[k]
             out[sel] = motion.state(tt[sel] - start)[0]
         return out
+
+    def angles(self, times: list[float]) -> list[float]:
+        """:meth:`angle` at a list of absolute times (s), as a list, rad.
+
+        With one motion in force (the usual case) a float walk over a period's dozen
+        sub-step times (:meth:`tvc_model.stepper.SpoolMotion.angles`), cheaper than
+        numpy's per-call cost; the same arithmetic.
+        """
+        if len(self._entries) == 1:
+            start, motion = self._entries[0]
+            return motion.angles([t - start for t in times])
+        return self.angle(np.array(times, dtype=float)).tolist()
 
     @property
     def plans(self) -> list[tuple[float, SpoolMotion]]:

@@ -175,8 +175,13 @@ def spool_angles(spools, t0: float):
     The spool-position function the plant model's ``advance`` takes, for any
     valve controllers (this module's or the C firmware's).
     """
+    lists = all(isinstance(s, SpoolSchedule) for s in spools)
+
     def spool(tau):
         tt = t0 + np.asarray(tau, dtype=float)
+        if tt.ndim == 1 and lists:         # a period's sub-step times: the schedules' list path
+            times = tt.tolist()
+            return np.array([s.angles(times) for s in spools])
         return np.array([s.angle(tt) for s in spools])
 
     return spool
