@@ -96,6 +96,12 @@ class FrameLowPass:
         self._u = None
         self.channels = channels
 
+    @property
+    def coefficients(self) -> tuple[np.ndarray, np.ndarray]:
+        """The frame's propagation: the read row (4,) and the next state's rows (2, 4) over
+        ``z = [y, y', u, du/dt]`` (the compiled sensor frame applies them, :mod:`tvc_sim.fast_core`)."""
+        return self._read, self._full
+
     def __call__(self, u) -> np.ndarray:
         """Advance one frame with the new input ``u`` (shape (channels,)); the output read this frame."""
         u = np.asarray(u, dtype=float).reshape(self.channels)

@@ -208,7 +208,7 @@ class SensorModel:
     def _pack_parameters(self, gravity, period: float) -> np.ndarray:
         """Parameter array of the compiled frame (layout in :mod:`tvc_sim.fast_core`)."""
         on = self._filters is not None
-        filters = [np.concatenate([f._read, f._full.ravel()]) if on else np.zeros(12)
+        filters = [np.concatenate([f.coefficients[0], f.coefficients[1].ravel()]) if on else np.zeros(12)
                    for f in (self._filters or (None, None))]
         sc = self._frame_scale
         values = np.concatenate([self.heights, np.asarray(gravity, float), [float(on), period], *filters,
