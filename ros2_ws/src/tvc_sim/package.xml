@@ -16,13 +16,13 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>tvc_testing</test_depend>
   <test_depend>sensor_msgs</test_depend>
-  <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-serial</test_depend>
 
   <export>
