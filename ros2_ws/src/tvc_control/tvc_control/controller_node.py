@@ -145,7 +145,7 @@ class ControllerNode(Node):
         if not self._auth.accept(msg):       # as if it never came: the watchdog nulls without genuine ones
             return
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
-        if not all(math.isfinite(v) for v in values):
+        if not all(map(math.isfinite, values)):
             self.counts['rejected_attitude'] += 1
         if self._gate.holds(msg):            # set 0 re-offered: its setpoint comes again, wait anew
             self._wait_timer.reset()
@@ -183,15 +183,16 @@ class ControllerNode(Node):
         if d.status != ValveDemand.STATUS_OK:
             self.get_logger().warning(f'null demand: {d.reason}', throttle_duration_sec=1.0)
         limit = self._gate.controller.output_limit
-        output, desired, actual = d.output.tolist(), d.desired.tolist(), d.actual.tolist()
         msg = self._demand
         msg.header.stamp = stamp
-        msg.output = output
-        msg.spool_angle = [u * self._rad_per_unit for u in output]
-        msg.length_desired = desired
-        msg.length_actual = actual
-        msg.length_error = [a - b for a, b in zip(desired, actual)]
-        saturated = [abs(u) >= limit for u in output]
+        # the arrays as they are (each field's setter copies them); elementwise products and
+        # differences of float64 arrays are those of the floats
+        msg.output = d.output
+        msg.spool_angle = d.output * self._rad_per_unit
+        msg.length_desired = d.desired
+        msg.length_actual = d.actual
+        msg.length_error = d.desired - d.actual
+        saturated = [abs(u) >= limit for u in d.output.tolist()]
         msg.saturated = saturated
         msg.status, msg.reason = d.status, d.reason
         self._signer.sign(msg)

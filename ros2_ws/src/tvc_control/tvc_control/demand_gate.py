@@ -51,6 +51,7 @@ import copy
 import math
 from collections import deque
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 
@@ -66,6 +67,7 @@ from .trajectories import Reachability, Setpoint
 NOT_USABLE = Attitude.STATUS_INITIALISING | Attitude.STATUS_DEGRADED
 STAMP_TOLERANCE = 1.0e-6   # s: an input exactly at the stale limit is still fresh (float rounding)
 SETPOINT_BUFFER = 16       # setpoints kept: the trajectory runs at most a few periods ahead
+_STAMP = itemgetter(0)     # the stamp of a kept (stamp, message, DesiredState)
 
 
 def _key(msg) -> tuple:
@@ -210,7 +212,7 @@ class DemandGate:
 
     def _newest_setpoint(self) -> float:
         """Stamp of the newest setpoint kept, s (-inf before any)."""
-        return max((t for t, _, _ in self._setpoints), default=-math.inf)
+        return max(map(_STAMP, self._setpoints), default=-math.inf)
 
     def release(self, now: float | None, timed_out: bool = False):
         """The held attitude and its demand (:meth:`on_attitude`); ``timed_out``: the wait expired."""
@@ -243,7 +245,7 @@ class DemandGate:
         return self._answers.keep(key, self._demand(msg, stamp, values, now))
 
     def _demand(self, msg, stamp: float, values: tuple, now: float | None) -> Demand:
-        if not all(math.isfinite(v) for v in values):
+        if not all(map(math.isfinite, values)):
             return self._null(ValveDemand.STATUS_INVALID_INPUT,
                               f'attitude rejected: non-finite (theta, phi, alpha, beta) = {values}')
         q = self.targets.measured_q(msg.theta, msg.phi, msg.alpha, msg.beta)

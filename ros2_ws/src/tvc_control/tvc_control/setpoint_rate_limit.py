@@ -72,11 +72,15 @@ class SetpointRateLimit:
             ``speed``.
         """
         start = np.asarray(actual, dtype=float) if self.last is None else self.last
-        step = desired.lengths - start
         bound = self.speed * dt
-        if np.all(np.abs(step) <= bound):
+        # the test on the two lengths in floats (the same differences as the arrays', without
+        # numpy's overhead on every control step); arrays only for a limited demand
+        l1, l2 = desired.lengths.tolist()
+        s1, s2 = start.tolist()
+        if abs(l1 - s1) <= bound and abs(l2 - s2) <= bound:
             self.last = desired.lengths.copy()
             return desired
+        step = desired.lengths - start
         self.limited += 1
         rate = float(np.abs(step).max()) / dt
         self.reason = (f'setpoint rate limited: the desired actuator lengths would move at {rate:.3f} m/s, '

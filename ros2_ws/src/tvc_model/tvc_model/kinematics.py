@@ -214,7 +214,9 @@ class PlatformKinematics:
     def within_stroke(self, lengths: np.ndarray, margin: float = 0.0) -> bool:
         """Whether both lengths are inside the stroke shrunk by ``margin`` (m) at each end."""
         lo, hi = self._stroke_ends
-        return all(lo_i + margin <= x <= hi_i - margin for x, lo_i, hi_i in zip(lengths, lo, hi))
+        # compared as floats: numpy scalars compare alike, many times slower
+        return all(lo_i + margin <= x <= hi_i - margin
+                   for x, lo_i, hi_i in zip(np.asarray(lengths, dtype=float).tolist(), lo, hi))
 
     def clip_to_stroke(self, theta: float, phi: float, margin: float = 0.0) -> float:
         """Largest tilt <= ``theta`` along azimuth ``phi`` inside the stroke (bisection), rad."""
