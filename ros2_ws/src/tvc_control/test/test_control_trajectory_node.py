@@ -74,6 +74,20 @@ def test_one_setpoint_per_clock_tick_a_period_ahead(node_factory, executor):
         assert m.phi == pytest.approx(ref(s).phi)
 
 
+def test_one_clock_subscription_sets_the_node_clock_too(node_factory, executor):
+    # Under sim time the node's /clock subscription is its only one (one wake a step): the
+    # node clock takes each tick from it, before the setpoint of that tick goes out.
+    rig = ClockRig(node_factory, executor, start_time=0.0, rest_duration=0.0)
+    assert [s.topic_name for s in rig.node.subscriptions].count('/clock') == 1
+    seen = []
+    publish = rig.node._pub.publish
+    rig.node._pub.publish = lambda msg: (seen.append(rig.node.get_clock().now().nanoseconds), publish(msg))
+    for t in (0.5, 0.52, 0.54, 0.52):              # a tick repeated (the lock-step re-offer) and one back
+        rig.tick(t)
+    assert seen == [round(t * 1e9) for t in (0.5, 0.52, 0.54, 0.52)]
+    assert rig.node.get_clock().now().nanoseconds == round(0.52e9)
+
+
 def test_sim_time_rest_then_circle(node_factory, executor):
     rig = ClockRig(node_factory, executor, rest_duration=2.0, amplitude=math.radians(10.0), lookahead_periods=0)
     start = 100.0                                  # sim time does not start at 0: t0 is the first reading

@@ -1,7 +1,8 @@
 """``ros2 run tvc_control trajectory``: publishes ``attitude/setpoint`` on the node clock.
 
 A timer at ``rate`` (default ``platform.daq.rate``) on the node clock, or under
-``use_sim_time`` each ``/clock`` tick, publishes the setpoint of
+``use_sim_time`` each ``/clock`` tick (the node's only /clock subscription, which
+also sets its clock), publishes the setpoint of
 ``now + lookahead_periods`` periods, stamped with that time (the controller pairs
 an attitude with the latest setpoint stamped at or before it); the trajectory of
 :mod:`tvc_control.trajectories` is evaluated at ``t = stamp - t0``, ``t0`` being
@@ -61,10 +62,11 @@ class TrajectoryNode(Node):
         self._lead = Duration(nanoseconds=int(round(lookahead * 1e9 / rate)))
         if self.get_parameter('use_sim_time').value:
             # one setpoint per /clock tick: a sim-time timer skips ticks when the clock steps
-            # by exactly its period (lock-step), which would make the setpoint lag at random
-            # (the message's time: the node clock may not have taken it yet)
-            self.create_subscription(Clock, '/clock', lambda m: self._tick(
-                Time.from_msg(m.clock, clock_type=self.get_clock().clock_type)), 10)
+            # by exactly its period (lock-step), which would make the setpoint lag at random.
+            # The node's one /clock subscription: the time source's own is dropped and each
+            # tick sets the node clock itself before the setpoint (one wake a step, not two)
+            self._time_source.detach_node()
+            self.create_subscription(Clock, '/clock', self._on_clock, 10)
         else:
             self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now()))
         self.get_logger().info(f'{self._trajectory.spec} on the {joint} joint at {rate:g} Hz, '
@@ -89,6 +91,11 @@ class TrajectoryNode(Node):
         self._t0 = None                     # restart: rest at the vertical first
         self.get_logger().info(f'parameters changed; restarting {trajectory.spec}')
         return None
+
+    def _on_clock(self, msg: Clock) -> None:
+        """A /clock tick under sim time: the node clock takes it, then its setpoint goes out."""
+        self._time_source.clock_callback(msg)
+        self._tick(Time.from_msg(msg.clock, clock_type=self.get_clock().clock_type))
 
     def _tick(self, clock: Time) -> None:
         """Publish the setpoint for ``clock`` + lookahead (a /clock of 0 is the lock-step's step 0)."""
