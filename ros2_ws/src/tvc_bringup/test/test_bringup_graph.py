@@ -75,8 +75,8 @@ def test_launch_arguments_are_typed_and_validated():
                                   'attitude', 'attitude/setpoint', 'valves/demand', 'valves/command',
                                   'rig/markers', 'imu/data')]
     assert nodes['plant'].parameters['start_publishers'] == ['valves/command', 'attitude/setpoint']
-    # recorder, estimator, trajectory (twice: its time source and its tick), controller, planner, markers
-    assert nodes['plant'].parameters['start_clock_subscribers'] == 7
+    # recorder, estimator, trajectory (one subscription: its clock and its tick), controller, planner, markers
+    assert nodes['plant'].parameters['start_clock_subscribers'] == 6
     assert nodes['controller'].parameters['await_setpoint'] is True
     assert '-p' in (args := nodes['plant'].ros_arguments('tvc'))
     assert 'start_subscribers:=[imu/lower/data_raw, attitude, valves/demand]' in args

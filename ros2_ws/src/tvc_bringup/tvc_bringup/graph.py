@@ -316,10 +316,9 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
         if waits:      # (an empty list would reach the plant as a parameter of no type)
             plant.parameters['start_node_subscriptions'] = waits
         plant.parameters['start_publishers'] = ['valves/command', 'attitude/setpoint']
-        # every sim-time node's time source subscribes /clock, and the trajectory ticks on its own
-        # subscription too: none may miss the /clock of set 0
-        plant.parameters['start_clock_subscribers'] = sum(bool(n.parameters.get('use_sim_time')) for n in others) + \
-            sum(n.executable == 'trajectory' for n in others)
+        # every sim-time node subscribes /clock once (the trajectory ticks on the subscription that
+        # also sets its clock): none may miss the /clock of set 0
+        plant.parameters['start_clock_subscribers'] = sum(bool(n.parameters.get('use_sim_time')) for n in others)
     nodes = others + [plant]
     return _apply_overrides(_apply_auth(nodes, opts, 'sim'), opts)
 

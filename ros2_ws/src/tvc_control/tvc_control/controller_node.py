@@ -23,8 +23,8 @@ setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
 arriving: a timer of one period, or under sim time a check once a period as
-the clock advances (a jump callback of the node clock, no executor wake of its
-own).  The desired actuator lengths move at most at the platform's largest rod
+the clock advances (on the node's one /clock subscription, the one that sets its
+clock: no executor wake of its own).  The desired actuator lengths move at most at the platform's largest rod
 speed (a setpoint jump is followed at the rig's own top speed; counted as
 ``setpoint_rate_limited``).  Health on ``/diagnostics`` at about 1 Hz.
 
@@ -38,16 +38,18 @@ from __future__ import annotations
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock, ClockType, JumpThreshold
-from rclpy.duration import Duration
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import PlatformKinematics
+from tvc_runtime.log_throttle import LogThrottle
 from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec, parameter_changes
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
+from tvc_runtime.sim_clock import tick_on_clock
 from tvc_runtime.stamps import header_seconds
 
 from .actuator_targets import ActuatorTargets
@@ -88,6 +90,9 @@ class ControllerNode(Node):
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
         self._limited_reported = 0     # setpoint_rate_limited at the last /diagnostics
 
+        # throttled before the logger (rclpy's throttle costs ~0.2 ms a call even when it drops)
+        self._warn_null = LogThrottle(self.get_logger().warning)
+        self._warn_setpoint = LogThrottle(self.get_logger().warning)
         self._pub = self.create_publisher(ValveDemand, 'valves/demand', RELIABLE_STREAM)
         self._demand = ValveDemand()     # refilled for every demand (publish serialises it)
         self._rad_per_unit = self._platform.valve.rad_per_output_unit
@@ -95,12 +100,11 @@ class ControllerNode(Node):
         self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
         self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
         if self.get_parameter('use_sim_time').value:
-            # sim time (lock-step): checked as the time source takes each /clock, once a period,
-            # rather than by a timer of its own (one executor wake less per step)
+            # sim time (lock-step): checked on the node's one /clock subscription (that also sets
+            # its clock), once a period, rather than by a timer of its own (one executor wake less
+            # per step); the time source's QoS
             self._watchdog_due = 0.0
-            self._clock_jumps = self.get_clock().create_jump_callback(
-                JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
-                post_callback=self._on_clock_advanced)
+            tick_on_clock(self, self._on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         else:
             self.create_timer(self._period, self._watchdog)
         # wall clock: in lock-step sim time stands still while an attitude is held
@@ -137,7 +141,7 @@ class ControllerNode(Node):
         why = self._gate.on_setpoint(msg)
         if why:
             self.counts['rejected_setpoint'] += 1
-            self.get_logger().warning(why, throttle_duration_sec=1.0)
+            self._warn_setpoint(why)
         if self._gate.held_ready():
             self._release()
 
@@ -181,7 +185,7 @@ class ControllerNode(Node):
     def _publish(self, stamp, d: Demand) -> None:
         """Publish one demand (a null one is logged, throttled)."""
         if d.status != ValveDemand.STATUS_OK:
-            self.get_logger().warning(f'null demand: {d.reason}', throttle_duration_sec=1.0)
+            self._warn_null(f'null demand: {d.reason}')
         limit = self._gate.controller.output_limit
         msg = self._demand
         msg.header.stamp = stamp
@@ -202,7 +206,8 @@ class ControllerNode(Node):
         self.counts['saturated'] += any(saturated)
         self._last_status, self._last_reason = d.status, d.reason
 
-    def _on_clock_advanced(self, _jump) -> None:
+    def _on_clock(self, _msg) -> None:
+        """A /clock tick under sim time (the node clock has taken it): the watchdog once a period."""
         now = self._now()
         if now is not None and now >= self._watchdog_due - STAMP_TOLERANCE:
             self._watchdog_due = now + self._period

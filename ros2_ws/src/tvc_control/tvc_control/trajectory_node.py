@@ -25,9 +25,11 @@ from rosgraph_msgs.msg import Clock
 
 from tvc_interfaces.msg import AttitudeSetpoint
 from tvc_model.kinematics import PlatformKinematics
+from tvc_runtime.log_throttle import LogThrottle
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
+from tvc_runtime.sim_clock import tick_on_clock
 
 from .trajectories import Reachability, Trajectory, TrajectorySpec
 from .trajectory_params import SPEC_FIELDS, trajectory_spec
@@ -57,16 +59,15 @@ class TrajectoryNode(Node):
                                       clock_type=self.get_clock().clock_type)
                                  if start_time >= 0.0 else None)
         self.rejected = 0
+        self._warn = LogThrottle(self.get_logger().warning)   # checked before rclpy's costly throttle
         self._pub = self.create_publisher(AttitudeSetpoint, 'attitude/setpoint', RELIABLE_STREAM)
         lookahead = p['lookahead_periods']
         self._lead = Duration(nanoseconds=int(round(lookahead * 1e9 / rate)))
         if self.get_parameter('use_sim_time').value:
             # one setpoint per /clock tick: a sim-time timer skips ticks when the clock steps
             # by exactly its period (lock-step), which would make the setpoint lag at random.
-            # The node's one /clock subscription: the time source's own is dropped and each
-            # tick sets the node clock itself before the setpoint (one wake a step, not two)
-            self._time_source.detach_node()
-            self.create_subscription(Clock, '/clock', self._on_clock, 10)
+            # The node's one /clock subscription also sets its clock (one wake a step, not two)
+            tick_on_clock(self, self._on_clock, 10)
         else:
             self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now()))
         self.get_logger().info(f'{self._trajectory.spec} on the {joint} joint at {rate:g} Hz, '
@@ -93,8 +94,7 @@ class TrajectoryNode(Node):
         return None
 
     def _on_clock(self, msg: Clock) -> None:
-        """A /clock tick under sim time: the node clock takes it, then its setpoint goes out."""
-        self._time_source.clock_callback(msg)
+        """A /clock tick under sim time (the node clock has taken it): its setpoint goes out."""
         self._tick(Time.from_msg(msg.clock, clock_type=self.get_clock().clock_type))
 
     def _tick(self, clock: Time) -> None:
@@ -105,7 +105,7 @@ class TrajectoryNode(Node):
         t = (now - self._t0).nanoseconds * 1e-9
         sp, why = self._reach.apply(self._trajectory(t))
         if why:
-            self.get_logger().warning(why, throttle_duration_sec=1.0)
+            self._warn(why)
         if sp is None:
             self.rejected += 1
             return
