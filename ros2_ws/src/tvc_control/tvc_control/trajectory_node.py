@@ -19,8 +19,6 @@ first).
 from __future__ import annotations
 
 from rclpy.node import Node
-from rclpy.duration import Duration
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 
 from tvc_interfaces.msg import AttitudeSetpoint
@@ -30,6 +28,7 @@ from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.sim_clock import tick_on_clock
+from tvc_runtime.stamps import from_ns, to_ns
 
 from .trajectories import Reachability, Trajectory, TrajectorySpec
 from .trajectory_params import SPEC_FIELDS, trajectory_spec
@@ -55,21 +54,21 @@ class TrajectoryNode(Node):
         rate, start_time, joint = p['rate'], p['start_time'], p['joint']
         self._kinematics = PlatformKinematics(self._platform, joint)   # ValueError on an unknown joint
         self._trajectory, self._reach = self._build({})
-        self._t0: Time | None = (Time(nanoseconds=int(round(start_time * 1e9)),
-                                      clock_type=self.get_clock().clock_type)
-                                 if start_time >= 0.0 else None)
+        self._t0_ns: int | None = int(round(start_time * 1e9)) if start_time >= 0.0 else None
         self.rejected = 0
         self._warn = LogThrottle(self.get_logger().warning)   # checked before rclpy's costly throttle
         self._pub = self.create_publisher(AttitudeSetpoint, 'attitude/setpoint', RELIABLE_STREAM)
+        self._setpoint = AttitudeSetpoint()   # refilled for every setpoint (publish serialises it)
+        self._setpoint.header.frame_id = FRAME_ID
         lookahead = p['lookahead_periods']
-        self._lead = Duration(nanoseconds=int(round(lookahead * 1e9 / rate)))
+        self._lead_ns = int(round(lookahead * 1e9 / rate))
         if self.get_parameter('use_sim_time').value:
             # one setpoint per /clock tick: a sim-time timer skips ticks when the clock steps
             # by exactly its period (lock-step), which would make the setpoint lag at random.
             # The node's one /clock subscription also sets its clock (one wake a step, not two)
             tick_on_clock(self, self._on_clock, 10)
         else:
-            self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now()))
+            self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now().nanoseconds))
         self.get_logger().info(f'{self._trajectory.spec} on the {joint} joint at {rate:g} Hz, '
                                f'out_of_reach={self._reach.mode}')
 
@@ -89,29 +88,31 @@ class TrajectoryNode(Node):
             return str(exc)
         self._values.update(changes)
         self._trajectory, self._reach = trajectory, reach
-        self._t0 = None                     # restart: rest at the vertical first
+        self._t0_ns = None                  # restart: rest at the vertical first
         self.get_logger().info(f'parameters changed; restarting {trajectory.spec}')
         return None
 
     def _on_clock(self, msg: Clock) -> None:
         """A /clock tick under sim time (the node clock has taken it): its setpoint goes out."""
-        self._tick(Time.from_msg(msg.clock, clock_type=self.get_clock().clock_type))
+        self._tick(to_ns(msg.clock))
 
-    def _tick(self, clock: Time) -> None:
-        """Publish the setpoint for ``clock`` + lookahead (a /clock of 0 is the lock-step's step 0)."""
-        now = clock + self._lead
-        if self._t0 is None or now < self._t0:   # first reading, or time jumped back (sim reset)
-            self._t0 = now
-        t = (now - self._t0).nanoseconds * 1e-9
+    def _tick(self, clock_ns: int) -> None:
+        """Publish the setpoint for ``clock_ns`` + lookahead (a /clock of 0 is the lock-step's step 0).
+
+        Times in integer ns (exact; rclpy's Time arithmetic costs more than the trajectory).
+        """
+        now = clock_ns + self._lead_ns
+        if self._t0_ns is None or now < self._t0_ns:   # first reading, or time jumped back (sim reset)
+            self._t0_ns = now
+        t = (now - self._t0_ns) * 1e-9
         sp, why = self._reach.apply(self._trajectory(t))
         if why:
             self._warn(why)
         if sp is None:
             self.rejected += 1
             return
-        msg = AttitudeSetpoint()
-        msg.header.stamp = now.to_msg()
-        msg.header.frame_id = FRAME_ID
+        msg = self._setpoint
+        msg.header.stamp = from_ns(now)
         msg.theta, msg.phi = sp.theta, sp.phi
         msg.theta_rate, msg.phi_rate = sp.theta_rate, sp.phi_rate
         msg.clipped = sp.clipped
