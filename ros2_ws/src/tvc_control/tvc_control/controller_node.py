@@ -24,9 +24,9 @@ or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
 arriving: a timer of one period, or under sim time a check once a period as
 the clock advances (on the node's one /clock subscription, the one that sets its
-clock: no executor wake of its own).  The desired actuator lengths move at most at the platform's largest rod
-speed (a setpoint jump is followed at the rig's own top speed; counted as
-``setpoint_rate_limited``).  Health on ``/diagnostics`` at about 1 Hz.
+clock: no executor wake of its own).  The desired actuator lengths move at most
+at the platform's largest rod speed (a setpoint jump is followed at the rig's
+own top speed; counted as ``setpoint_rate_limited``).  Health on ``/diagnostics`` at about 1 Hz.
 
 With ``auth.key_dir`` set, only attitudes authenticated by ``auth.accept`` (the
 attitude source) are acted on, others count as not received, and every demand
@@ -189,8 +189,8 @@ class ControllerNode(Node):
         limit = self._gate.controller.output_limit
         msg = self._demand
         msg.header.stamp = stamp
-        # the arrays as they are (each field's setter copies them); elementwise products and
-        # differences of float64 arrays are those of the floats
+        # the float64 arrays as they are (the fields take them without a list in between);
+        # elementwise products and differences of float64 arrays are those of the floats
         msg.output = d.output
         msg.spool_angle = d.output * self._rad_per_unit
         msg.length_desired = d.desired
