@@ -49,7 +49,7 @@ from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec, parameter_changes
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
-from tvc_runtime.sim_clock import tick_on_clock
+from tvc_runtime.sim_clock import ClockTicks
 from tvc_runtime.stamps import header_seconds
 
 from .actuator_targets import ActuatorTargets
@@ -104,8 +104,10 @@ class ControllerNode(Node):
             # its clock), once a period, rather than by a timer of its own (one executor wake less
             # per step); the time source's QoS
             self._watchdog_due = 0.0
-            tick_on_clock(self, self._on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+            self._ticks = ClockTicks(self, self._on_clock,
+                                     QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         else:
+            self._ticks = None
             self.create_timer(self._period, self._watchdog)
         # wall clock: in lock-step sim time stands still while an attitude is held
         self._wait_timer = self.create_timer(wait, self._on_wait_expired, autostart=False,
@@ -178,8 +180,8 @@ class ControllerNode(Node):
 
     # --- outputs -----------------------------------------------------------
     def _now(self) -> float | None:
-        """Node clock, s; None before the first /clock under sim time."""
-        ns = self.get_clock().now().nanoseconds
+        """Node clock, s; None before the first /clock under sim time (then the last tick's time)."""
+        ns = self._ticks.ns if self._ticks is not None else self.get_clock().now().nanoseconds
         return ns * 1e-9 if ns else None
 
     def _publish(self, stamp, d: Demand) -> None:

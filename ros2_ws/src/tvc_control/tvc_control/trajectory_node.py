@@ -27,7 +27,7 @@ from tvc_runtime.log_throttle import LogThrottle
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
-from tvc_runtime.sim_clock import tick_on_clock
+from tvc_runtime.sim_clock import ClockTicks
 from tvc_runtime.stamps import from_ns, to_ns
 
 from .trajectories import Reachability, Trajectory, TrajectorySpec
@@ -66,7 +66,7 @@ class TrajectoryNode(Node):
             # one setpoint per /clock tick: a sim-time timer skips ticks when the clock steps
             # by exactly its period (lock-step), which would make the setpoint lag at random.
             # The node's one /clock subscription also sets its clock (one wake a step, not two)
-            tick_on_clock(self, self._on_clock, 10)
+            ClockTicks(self, self._on_clock, 10)
         else:
             self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now().nanoseconds))
         self.get_logger().info(f'{self._trajectory.spec} on the {joint} joint at {rate:g} Hz, '

@@ -4,7 +4,7 @@ Under ``use_sim_time`` rclpy's time source subscribes ``/clock`` for the node
 clock.  A node that itself acts on every tick (the trajectory's setpoint, the
 controller's watchdog) would, with a subscription of its own, take every
 ``/clock`` twice: two deliveries and two executor wakes a lock-step step.
-:func:`tick_on_clock` gives the node one subscription instead: its callback
+:class:`ClockTicks` gives the node one subscription instead: its callback
 sets the node clock as the time source does (``TimeSource.clock_callback``),
 then calls the node's own.  The time source is detached from the node (its
 subscription destroyed); the node clock stays on ROS time, set by that one
@@ -21,10 +21,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 
+from .stamps import to_ns
+
 CLOCK_TOPIC = '/clock'
 
 
-def tick_on_clock(node: Node, callback: Callable[[Clock], None], qos: QoSProfile | int):
+class ClockTicks:
     """Make ``node``'s only ``/clock`` subscription set its clock, then call ``callback(msg)``.
 
     Parameters
@@ -36,15 +38,23 @@ def tick_on_clock(node: Node, callback: Callable[[Clock], None], qos: QoSProfile
     qos : QoSProfile or int
         Of the subscription.
 
-    Returns
-    -------
-    rclpy.subscription.Subscription
-        The subscription.
+    Attributes
+    ----------
+    ns : int
+        The last ``/clock`` taken, integer ns (0 before any): what the node clock reads, since
+        that subscription is the only one that sets it; reading it here skips rclpy's
+        ``Clock.now()`` (a lock and a ``Time`` object) on a node's hot path.
+    subscription : rclpy.subscription.Subscription
     """
-    source = node._time_source           # the node's own time source (rclpy.node.Node sets it up)
-    source.detach_node()                 # destroys its /clock subscription; the clock stays on ROS time
 
-    def on_clock(msg: Clock) -> None:
-        source.clock_callback(msg)
-        callback(msg)
-    return node.create_subscription(Clock, CLOCK_TOPIC, on_clock, qos)
+    def __init__(self, node: Node, callback: Callable[[Clock], None], qos: QoSProfile | int):
+        self.ns = 0
+        source = node._time_source       # the node's own time source (rclpy.node.Node sets it up)
+        source.detach_node()             # destroys its /clock subscription; the clock stays on ROS time
+
+        def on_clock(msg: Clock) -> None:
+            source.clock_callback(msg)
+            self.ns = to_ns(msg.clock)
+            callback(msg)
+        self.subscription = node.create_subscription(Clock, CLOCK_TOPIC, on_clock, qos)
+
