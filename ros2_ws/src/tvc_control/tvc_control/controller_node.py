@@ -23,10 +23,10 @@ setpoint has arrived yet,
 or when an input carries NaN/inf (rejected and counted).  A watchdog on the
 node clock publishes the null demand (stamped now) when attitudes stop
 arriving: a timer of one period, or under sim time a check once a period as
-the clock advances (a jump callback of the node clock, no executor wake of its
-own).  The desired actuator lengths move at most at the platform's largest rod
-speed (a setpoint jump is followed at the rig's own top speed; counted as
-``setpoint_rate_limited``).  Health on ``/diagnostics`` at about 1 Hz.
+the clock advances (on the node's one /clock subscription, the one that sets its
+clock: no executor wake of its own).  The desired actuator lengths move at most
+at the platform's largest rod speed (a setpoint jump is followed at the rig's
+own top speed; counted as ``setpoint_rate_limited``).  Health on ``/diagnostics`` at about 1 Hz.
 
 With ``auth.key_dir`` set, only attitudes authenticated by ``auth.accept`` (the
 attitude source) are acted on, others count as not received, and every demand
@@ -38,16 +38,18 @@ from __future__ import annotations
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock, ClockType, JumpThreshold
-from rclpy.duration import Duration
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import PlatformKinematics
+from tvc_runtime.log_throttle import LogThrottle
 from tvc_runtime.message_auth import MessageSigner, MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec, parameter_changes
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
+from tvc_runtime.sim_clock import ClockTicks
 from tvc_runtime.stamps import header_seconds
 
 from .actuator_targets import ActuatorTargets
@@ -88,6 +90,9 @@ class ControllerNode(Node):
         self._last_status, self._last_reason = ValveDemand.STATUS_NOT_READY, 'waiting for attitude and setpoint'
         self._limited_reported = 0     # setpoint_rate_limited at the last /diagnostics
 
+        # throttled before the logger (rclpy's throttle costs ~0.2 ms a call even when it drops)
+        self._warn_null = LogThrottle(self.get_logger().warning)
+        self._warn_setpoint = LogThrottle(self.get_logger().warning)
         self._pub = self.create_publisher(ValveDemand, 'valves/demand', RELIABLE_STREAM)
         self._demand = ValveDemand()     # refilled for every demand (publish serialises it)
         self._rad_per_unit = self._platform.valve.rad_per_output_unit
@@ -95,13 +100,14 @@ class ControllerNode(Node):
         self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
         self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
         if self.get_parameter('use_sim_time').value:
-            # sim time (lock-step): checked as the time source takes each /clock, once a period,
-            # rather than by a timer of its own (one executor wake less per step)
+            # sim time (lock-step): checked on the node's one /clock subscription (that also sets
+            # its clock), once a period, rather than by a timer of its own (one executor wake less
+            # per step); the time source's QoS
             self._watchdog_due = 0.0
-            self._clock_jumps = self.get_clock().create_jump_callback(
-                JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None, on_clock_change=False),
-                post_callback=self._on_clock_advanced)
+            self._ticks = ClockTicks(self, self._on_clock,
+                                     QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         else:
+            self._ticks = None
             self.create_timer(self._period, self._watchdog)
         # wall clock: in lock-step sim time stands still while an attitude is held
         self._wait_timer = self.create_timer(wait, self._on_wait_expired, autostart=False,
@@ -137,7 +143,7 @@ class ControllerNode(Node):
         why = self._gate.on_setpoint(msg)
         if why:
             self.counts['rejected_setpoint'] += 1
-            self.get_logger().warning(why, throttle_duration_sec=1.0)
+            self._warn_setpoint(why)
         if self._gate.held_ready():
             self._release()
 
@@ -145,7 +151,7 @@ class ControllerNode(Node):
         if not self._auth.accept(msg):       # as if it never came: the watchdog nulls without genuine ones
             return
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
-        if not all(math.isfinite(v) for v in values):
+        if not all(map(math.isfinite, values)):
             self.counts['rejected_attitude'] += 1
         if self._gate.holds(msg):            # set 0 re-offered: its setpoint comes again, wait anew
             self._wait_timer.reset()
@@ -174,24 +180,25 @@ class ControllerNode(Node):
 
     # --- outputs -----------------------------------------------------------
     def _now(self) -> float | None:
-        """Node clock, s; None before the first /clock under sim time."""
-        ns = self.get_clock().now().nanoseconds
+        """Node clock, s; None before the first /clock under sim time (then the last tick's time)."""
+        ns = self._ticks.ns if self._ticks is not None else self.get_clock().now().nanoseconds
         return ns * 1e-9 if ns else None
 
     def _publish(self, stamp, d: Demand) -> None:
         """Publish one demand (a null one is logged, throttled)."""
         if d.status != ValveDemand.STATUS_OK:
-            self.get_logger().warning(f'null demand: {d.reason}', throttle_duration_sec=1.0)
+            self._warn_null(f'null demand: {d.reason}')
         limit = self._gate.controller.output_limit
-        output, desired, actual = d.output.tolist(), d.desired.tolist(), d.actual.tolist()
         msg = self._demand
         msg.header.stamp = stamp
-        msg.output = output
-        msg.spool_angle = [u * self._rad_per_unit for u in output]
-        msg.length_desired = desired
-        msg.length_actual = actual
-        msg.length_error = [a - b for a, b in zip(desired, actual)]
-        saturated = [abs(u) >= limit for u in output]
+        # the float64 arrays as they are (the fields take them without a list in between);
+        # elementwise products and differences of float64 arrays are those of the floats
+        msg.output = d.output
+        msg.spool_angle = d.output * self._rad_per_unit
+        msg.length_desired = d.desired
+        msg.length_actual = d.actual
+        msg.length_error = d.desired - d.actual
+        saturated = [abs(u) >= limit for u in d.output.tolist()]
         msg.saturated = saturated
         msg.status, msg.reason = d.status, d.reason
         self._signer.sign(msg)
@@ -201,7 +208,8 @@ class ControllerNode(Node):
         self.counts['saturated'] += any(saturated)
         self._last_status, self._last_reason = d.status, d.reason
 
-    def _on_clock_advanced(self, _jump) -> None:
+    def _on_clock(self, _msg) -> None:
+        """A /clock tick under sim time (the node clock has taken it): the watchdog once a period."""
         now = self._now()
         if now is not None and now >= self._watchdog_due - STAMP_TOLERANCE:
             self._watchdog_due = now + self._period
