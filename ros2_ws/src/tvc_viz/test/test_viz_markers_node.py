@@ -14,8 +14,8 @@ from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_model.rotations import quaternion_from_matrix
 from tvc_testing.fixtures import spin_until
-from tvc_viz.markers_node import RELIABLE, RigMarkersNode
-from tvc_viz.rig_model import axis_of
+from tvc_viz.markers_node import RELIABLE, RigMarkerArray, RigMarkersNode, to_marker
+from tvc_viz.rig_model import RigModel, RigState, axis_of
 from tvc_viz.specs import MARKERS_TOPIC
 
 PLATFORM = load_platform()
@@ -89,6 +89,11 @@ def test_ground_truth_in_lockstep_waits_for_the_setpoint_of_its_stamp(node_facto
     pub_gt.publish(g6)
     assert spin_until(executor, lambda: len(got) == 3)
     assert node.counts['skipped_sets'] == 2
+    # every array is the rig at its own set (markers updated in place are never left stale)
+    c3 = PlatformKinematics(PLATFORM, 'homokinetic').actuators(np.zeros(2)).c3_f
+    for i in range(2):
+        np.testing.assert_allclose(endpoints(actuator(got[2], i))[1], c3[i], atol=1e-9)
+    assert [(m.ns, m.id) for m in got[2].markers] == [(m.ns, m.id) for m in got[0].markers]
     # diagnostics warn for the period that had them, then recover
     for _ in range(2):
         node._publish_diagnostics()
@@ -121,3 +126,19 @@ def test_attitude_source_pairs_the_actuator_state_of_the_same_stamp(node_factory
     texts = [m.text for m in got[0].markers if m.type == Marker.TEXT_VIEW_FACING]
     assert any('n/a' in t for t in texts)          # no spool encoder on the rig
     assert not any(m.ns == 'setpoint' for m in got[0].markers)
+
+
+def test_array_updated_in_place_equals_the_array_built_afresh():
+    """Along a run whose setpoint comes and goes, the updated array equals every primitive converted anew."""
+    model = RigModel(PLATFORM, 'gimbaled', 'load1', 'pressure')
+    markers = RigMarkerArray(model.static_primitives(), 'base_link')
+    rng = np.random.default_rng(3)
+    for k in range(12):
+        n2 = lambda scale: rng.uniform(-scale, scale, 2)        # noqa: E731
+        spool = n2(0.3) if k % 4 else np.full(2, math.nan)
+        state = RigState(n2(0.2), n2(900.0), n2(1.5e6), n2(1.5e6), spool,
+                         None if k % 3 == 2 else tuple(rng.uniform(0.0, 0.2, 2)))
+        st = stamp(GroundTruth(), k).header
+        header = st.__class__(frame_id='base_link', stamp=st.stamp)
+        fresh = MarkerArray(markers=[to_marker(p, header) for p in model.primitives(state)])
+        assert markers.update(model.moving_primitives(state), st.stamp) == fresh

@@ -26,7 +26,7 @@ from geometry_msgs.msg import Point
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from tvc_interfaces.msg import ActuatorState, Attitude, AttitudeSetpoint, GroundTruth
@@ -51,7 +51,7 @@ MARKER_TYPES = {SPHERE: Marker.SPHERE, CYLINDER: Marker.CYLINDER, CUBE: Marker.C
 NAN2 = np.full(2, math.nan)
 
 
-def to_marker(p: Primitive, header) -> Marker:
+def to_marker(p: Primitive, header: Header) -> Marker:
     """The ``visualization_msgs/Marker`` of one primitive (ADD, no lifetime: replaced by the next array)."""
     m = Marker()
     m.header = header
@@ -59,14 +59,68 @@ def to_marker(p: Primitive, header) -> Marker:
     m.id = p.id
     m.type = MARKER_TYPES[p.kind]
     m.action = Marker.ADD
-    m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in p.position)
-    (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
-     m.pose.orientation.w) = (float(v) for v in p.orientation)
-    m.scale.x, m.scale.y, m.scale.z = (float(v) for v in p.scale)
-    m.color = ColorRGBA(r=float(p.color[0]), g=float(p.color[1]), b=float(p.color[2]), a=float(p.color[3]))
-    m.points = [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in p.points]
-    m.text = p.text
+    update_marker(m, p)
     return m
+
+
+def update_marker(m: Marker, p: Primitive) -> None:
+    """Set the pose, scale, colour, points and text of ``m`` to those of ``p``, in place."""
+    pos, o, s, c = m.pose.position, m.pose.orientation, m.scale, m.color
+    pos.x, pos.y, pos.z = p.position.tolist()
+    o.x, o.y, o.z, o.w = p.orientation.tolist()
+    s.x, s.y, s.z = p.scale.tolist()
+    c.r, c.g, c.b, c.a = (float(v) for v in p.color)
+    points = p.points.tolist()
+    if len(points) == len(m.points):
+        for q, (x, y, z) in zip(m.points, points):
+            q.x, q.y, q.z = x, y, z
+    else:
+        m.points = [Point(x=x, y=y, z=z) for x, y, z in points]
+    if m.text != p.text:
+        m.text = p.text
+
+
+class RigMarkerArray:
+    """The rig's ``MarkerArray``, built once and updated in place for each set.
+
+    The static shapes' markers are made once; each moving shape keeps its marker
+    (keyed by namespace and id) and only its pose, scale, colour, points and text
+    are set again.  Every marker shares one header, whose stamp is the set's.  The
+    array holds the static markers, then the moving ones in the model's order: the
+    same content as converting every primitive afresh, at a fraction of the cost.
+
+    Parameters
+    ----------
+    static : list of Primitive
+        Shapes drawn in every array that never change.
+    frame_id : str
+        Frame of every marker.
+    """
+
+    def __init__(self, static: list[Primitive], frame_id: str):
+        self.header = Header(frame_id=frame_id)
+        self.array = MarkerArray()
+        self._static = [to_marker(p, self.header) for p in static]
+        self._moving: dict[tuple[str, int], Marker] = {}
+        self._keys: tuple[tuple[str, int], ...] | None = None
+
+    def update(self, moving: list[Primitive], stamp) -> MarkerArray:
+        """The array for one set: ``moving`` (in order) after the static markers, stamped ``stamp``."""
+        self.header.stamp.sec, self.header.stamp.nanosec = stamp.sec, stamp.nanosec
+        keys = []
+        for p in moving:
+            key = (p.ns, p.id)
+            keys.append(key)
+            m = self._moving.get(key)
+            if m is None:
+                self._moving[key] = to_marker(p, self.header)
+            else:
+                update_marker(m, p)
+        keys = tuple(keys)
+        if keys != self._keys:       # the first set, or the setpoint table appears or goes
+            self._keys = keys
+            self.array.markers = self._static + [self._moving[k] for k in keys]
+        return self.array
 
 
 class RigMarkersNode(Node):
@@ -91,6 +145,7 @@ class RigMarkersNode(Node):
         self._platform, self._joint, self._load = platform, v['joint'], v['load']
         self.model = RigModel(platform, v['joint'], v['load'], v['color_by'])
         self._frame = v['frame_id']
+        self._markers = RigMarkerArray(self.model.static_primitives(), self._frame)
         self.source = v['source']
         parts = ['truth'] if self.source == 'ground_truth' else ['attitude', 'actuators']
         needed = parts[1:] + (['setpoint'] if v['await_setpoint'] else [])
@@ -172,13 +227,8 @@ class RigMarkersNode(Node):
 
     def _publish(self, parts: dict) -> None:
         state, stamp = self.state(parts)
-        arr = MarkerArray()
-        header = Marker().header
-        header.stamp = stamp
-        header.frame_id = self._frame
-        arr.markers = [to_marker(p, header) for p in self.model.primitives(state)]
-        self._last = arr
-        self._pub.publish(arr)
+        self._last = self._markers.update(self.model.moving_primitives(state), stamp)
+        self._pub.publish(self._last)
         self.counts['published'] += 1
 
     def _publish_diagnostics(self) -> None:

@@ -206,17 +206,21 @@ class RigModel:
         axis = Primitive(ns, first_id + 1, CYLINDER, c, o, np.array([self._rod, self._rod, length]), color)
         return [disc, axis]
 
-    def primitives(self, state: RigState) -> list[Primitive]:
-        """Every shape of the rig in ``state``, in F."""
-        q = np.asarray(state.q, float)
-        r = self.joint.rotation(q)
+    def static_primitives(self) -> list[Primitive]:
+        """The shapes no state moves: the base plate at the base joints' height and the joint centre O."""
         ident = np.array([0.0, 0.0, 0.0, 1.0])
-        out = [
+        return [
             Primitive('base', 0, CYLINDER, np.array([0.0, 0.0, self._base_z - self._plate / 2]), ident,
                       np.array([2 * self._base_radius, 2 * self._base_radius, self._plate]), BASE_COLOR),
             Primitive('joint', 0, SPHERE, np.zeros(3), ident, np.full(3, self._bore), JOINT_COLOR),
         ]
-        out += self._table('table', r, TABLE_COLOR, 0)
+
+    def moving_primitives(self, state: RigState) -> list[Primitive]:
+        """The shapes that follow ``state`` (table, load, actuators, spools, setpoint table), in F."""
+        q = np.asarray(state.q, float)
+        r = self.joint.rotation(q)
+        ident = np.array([0.0, 0.0, 0.0, 1.0])
+        out = self._table('table', r, TABLE_COLOR, 0)
         # arms: from the axis at each ball joint's height out to the ball joint
         ends = self.actuator_endpoints(q)
         arm_pts = []
@@ -238,6 +242,10 @@ class RigModel:
             rs = self.joint.rotation(self.joint.from_theta_phi(*state.setpoint))
             out += self._table('setpoint', rs, SETPOINT_COLOR, 0)
         return out
+
+    def primitives(self, state: RigState) -> list[Primitive]:
+        """Every shape of the rig in ``state``, in F: the static ones, then the moving ones."""
+        return self.static_primitives() + self.moving_primitives(state)
 
     def spool_opening(self, angle: float) -> float:
         """Spool angle over the valve stroke, in [-1, 1] (NaN when not measured)."""
