@@ -7,14 +7,16 @@ Figures (``NAME: VALUE UNIT``):
   HMAC-SHA256) and of verifying it (encoding, tag, freshness), for the three
   authenticated types; ``auth_chain_cpu``: the sum over the chain (attitude,
   demand and command each signed once and verified once).
-* ``auth_off_realtime_latency_p50/p99`` and ``auth_on_realtime_latency_p50/p99``:
-  sensor-to-command latency of the real-time simulation graph (plant, estimator,
-  trajectory, controller, planner as processes; :class:`LatencyProbe`, through
-  ``bench_bringup_graph.run``), with
-  authentication off and on (keys made in a temporary directory), alternated
-  ROUNDS times within this one run (each first in turn) so that both see the same machine load;
-  ``auth_added_realtime_latency_p99``: on minus off (the goal: at most 0.1 ms;
-  on a loaded machine the wall-clock difference is noise around the CPU cost above).
+* the real-time sensor-to-command latency of the simulation graph (plant,
+  estimator, trajectory, controller, planner as processes; :class:`LatencyProbe`)
+  with authentication off (A) and on (B, keys made in a temporary directory),
+  as a paired comparison (:mod:`paired_latency`: ``ROUNDS`` rounds of one run
+  each, alternating order): ``auth_off/on_latency_p50/p99``,
+  ``auth_added_latency_p50/p99_median`` with its ``_ci95_low/high`` (the goal:
+  p99 at most 0.1 ms) and the A/A noise ``auth_noise_latency_*``.  On a loaded
+  machine the wall-clock difference is noise around the CPU cost above.
+
+``python bench_bringup_auth.py [ROUNDS [SECONDS]]`` runs fewer or shorter rounds.
 """
 
 from __future__ import annotations
@@ -26,14 +28,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import bench_bringup_graph as graph_bench  # noqa: E402  (its graph run with the latency probe)
+import paired_latency  # noqa: E402
 
-ROUNDS = 2
-SECONDS = 10.0        # wall s sampled per run
-WARM_UP = 4.0         # wall s after start before sampling (discovery, calibration)
+ROUNDS = 8
+SECONDS = 20.0        # wall s sampled per run (8 rounds of two runs: about 7 min with start and stop)
 
 
 def _cpu_us(fn, n: int = 3000) -> float:
@@ -78,37 +77,18 @@ def message_costs(key_dir: str) -> float:
     return total
 
 
-def _latencies(args: list[str]) -> np.ndarray:
-    """Sensor-to-command latencies (s) of the real-time simulation graph with ``args``, after WARM_UP."""
-    probe, _ = graph_bench.run(['mode:=realtime', 'duration:=0', *args], wall_limit=WARM_UP + SECONDS,
-                               latency_after=WARM_UP)
-    return probe.latencies()
-
-
-def main() -> None:
+def main(rounds: int = ROUNDS, seconds: float = SECONDS) -> None:
     from tvc_runtime.authentication import create_keys
     with tempfile.TemporaryDirectory() as tmp:
         key_dir = os.path.join(tmp, 'keys')
         create_keys(key_dir)
         message_costs(key_dir)
-        runs = {'off': [], 'on': []}
         args = {'off': ['auth:=off'], 'on': ['auth:=on', f'key_dir:={key_dir}']}
-        for i in range(ROUNDS):                     # off first, then on first: no order effect
-            for k in (('off', 'on') if i % 2 == 0 else ('on', 'off')):
-                runs[k].append(_latencies(args[k]))
-    p99 = {}
-    for k, parts in runs.items():
-        lat = np.concatenate(parts) * 1e3
-        if lat.size == 0:
-            print(f'auth_{k}_realtime_commands: 0 count', flush=True)
-            continue
-        p99[k] = np.percentile(lat, 99)
-        print(f'auth_{k}_realtime_latency_p50: {np.percentile(lat, 50):.3f} ms', flush=True)
-        print(f'auth_{k}_realtime_latency_p99: {p99[k]:.3f} ms', flush=True)
-        print(f'auth_{k}_realtime_commands: {lat.size} count', flush=True)
-    if len(p99) == 2:
-        print(f'auth_added_realtime_latency_p99: {p99["on"] - p99["off"]:.3f} ms', flush=True)
+        result = paired_latency.paired(
+            *(lambda i, k=k: paired_latency.graph_latencies(args[k], seconds)[0] for k in ('off', 'on')),
+            rounds=rounds, log=lambda line: print(line, file=sys.stderr, flush=True))
+    paired_latency.report('auth', result, names=('off', 'on'))
 
 
 if __name__ == '__main__':
-    main()
+    main(*(f(a) for f, a in zip((int, float), sys.argv[1:])))
