@@ -8,7 +8,10 @@ with its set's stamp and framed in ``frame_id`` (the fixed base frame F), and
 (:mod:`tvc_viz.stamp_join`): in lock-step (``await_setpoint``) a picture waits
 for the setpoint of its own stamp, so a bag holds the same markers whatever
 the scheduling; a re-offered set is answered with the previous picture.
-Messages with a non-finite attitude are counted and dropped.
+Messages with a non-finite attitude are counted and dropped.  The array is
+built once (:class:`RigMarkerArray`): each set sets only the moving markers'
+poses, scales, colours, points and texts again, in place, and every array
+still holds the whole rig, so a bag opened at any instant draws all of it.
 
 With a full ROS installation one would rather broadcast ``base_link ->
 table_link`` on ``/tf`` (tf2_ros) and draw the table in ``table_link``; the
