@@ -16,6 +16,7 @@ import pytest
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.parameter import Parameter
+from rclpy.qos import ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from websockets.sync.client import connect
 
@@ -180,6 +181,10 @@ def test_client_subscribes_decodes_markers_and_attitude_and_cannot_write(graph):
         assert not commands                                  # nothing reached the graph
         assert server.counts['received'] > 0
         assert server.watched == sorted(topics.values())
+        # its readers are best effort: the loop's reliable writers keep no acknowledgement state for a viewer
+        for topic in topics.values():
+            mine = [i for i in probe.get_subscriptions_info_by_topic(topic) if i.node_name == server.get_name()]
+            assert mine and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in mine)
         client.send('unsubscribe', subscriptionIds=list(by_sub))
         assert client.pump(lambda: not server.watched, timeout=5)    # unwatched: unsubscribed again
     finally:
