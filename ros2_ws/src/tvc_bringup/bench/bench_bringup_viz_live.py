@@ -10,8 +10,10 @@ order): ``viz_live_off/on_latency_p50/p99``, ``viz_live_added_latency_*``
 with its sign-test interval and the A/A noise ``viz_live_noise_latency_*``
 (the goal: the added latency within the noise, its interval holding zero).
 Process CPU is sampled after the warm-up: ``viz_live_server_cpu`` and the
-client's ``viz_live_client_rate``/``_bandwidth`` over the B runs,
-``viz_rig_markers_cpu`` over all runs.  Two single runs follow: a client of
+client's ``viz_live_client_rate``/``_bandwidth`` over the B runs (their ratio
+``viz_live_server_cpu_per_message``: the server's process, rclpy's take and
+dispatch, the middleware's and the SDK's threads; ``bench_viz_live_log`` has
+the SDK's log path alone), ``viz_rig_markers_cpu`` over all runs.  Two single runs follow: a client of
 every channel the server advertises (``viz_live_all_*``, the raw IMUs and the
 ground truth too), and the server with no client (``viz_live_unwatched_*``:
 it then holds no subscription); their latency percentiles are one run each,
@@ -148,6 +150,8 @@ def main(rounds: int = ROUNDS, seconds: float = SECONDS) -> None:
     if runs.rates.get('on'):
         print(f'viz_live_client_rate: {np.mean([r[0] for r in runs.rates["on"]]):.0f} msg/s', flush=True)
         print(f'viz_live_client_bandwidth: {np.mean([r[1] for r in runs.rates["on"]]) / 1e3:.0f} kB/s', flush=True)
+        rate = np.mean([r[0] for r in runs.rates['on']])
+        print(f'viz_live_server_cpu_per_message: {runs.cpu("on", "live_server") / rate * 1e6:.0f} us', flush=True)
     for name, lat in (('all', every), ('unwatched', unwatched)):
         p50, p99 = (v * 1e3 for v in paired_latency.percentiles(lat))
         print(f'viz_live_{name}_latency_p50: {p50:.3f} ms', flush=True)
