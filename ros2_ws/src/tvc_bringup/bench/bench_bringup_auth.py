@@ -10,7 +10,7 @@ Figures (``NAME: VALUE UNIT``):
 * the real-time sensor-to-command latency of the simulation graph (plant,
   estimator, trajectory, controller, planner as processes; :class:`LatencyProbe`)
   with authentication off (A) and on (B, keys made in a temporary directory),
-  as a paired comparison (:mod:`paired_latency`: ``ROUNDS`` rounds of one run
+  as a paired comparison (:mod:`paired_latency`: its ``ROUNDS`` rounds of one run
   each, alternating order): ``auth_off/on_latency_p50/p99``,
   ``auth_added_latency_p50/p99_median`` with its ``_ci95_low/high`` (the goal:
   p99 at most 0.1 ms) and the A/A noise ``auth_noise_latency_*``.  On a loaded
@@ -31,8 +31,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import paired_latency  # noqa: E402
 
-ROUNDS = 8
-SECONDS = 20.0        # wall s sampled per run (8 rounds of two runs: about 7 min with start and stop)
 
 
 def _cpu_us(fn, n: int = 3000) -> float:
@@ -77,7 +75,7 @@ def message_costs(key_dir: str) -> float:
     return total
 
 
-def main(rounds: int = ROUNDS, seconds: float = SECONDS) -> None:
+def main(rounds: int = paired_latency.ROUNDS, seconds: float = paired_latency.SECONDS) -> None:
     from tvc_runtime.authentication import create_keys
     with tempfile.TemporaryDirectory() as tmp:
         key_dir = os.path.join(tmp, 'keys')

@@ -5,7 +5,7 @@ an in-process LatencyProbe; the rig markers always run) is compared without
 the live server (A) and with ``live:=true`` and one Foxglove WebSocket client
 of our own that subscribes the channels of the project's layout (B: what the
 Foxglove app subscribes with that layout open, its panels' topics), as a
-paired comparison (:mod:`paired_latency`: ``ROUNDS`` rounds, alternating
+paired comparison (:mod:`paired_latency`: its ``ROUNDS`` rounds, alternating
 order): ``viz_live_off/on_latency_p50/p99``, ``viz_live_added_latency_*``
 with its sign-test interval and the A/A noise ``viz_live_noise_latency_*``
 (the goal: the added latency within the noise, its interval holding zero).
@@ -39,8 +39,7 @@ from tvc_viz.layout import layout_json  # noqa: E402
 
 PORT = 18765
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
-ROUNDS = 8
-SECONDS = 16.0                   # wall s sampled per run (18 runs: about 6.5 min with start and stop)
+SECONDS = 12.0                   # wall s sampled per run (22 runs: about 7 min with warm-up, start and stop)
 
 
 def layout_topics(namespace: str = 'tvc') -> set[str]:
@@ -133,7 +132,7 @@ class Runs:
         return float(np.mean(x)) if x else math.nan
 
 
-def main(rounds: int = ROUNDS, seconds: float = SECONDS) -> None:
+def main(rounds: int = paired_latency.ROUNDS, seconds: float = SECONDS) -> None:
     runs = Runs(seconds)
     result = paired_latency.paired(lambda i: runs.one('off', False), lambda i: runs.one('on', True),
                                    rounds=rounds, log=lambda line: print(line, file=sys.stderr, flush=True))

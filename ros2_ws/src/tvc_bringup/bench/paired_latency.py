@@ -15,8 +15,8 @@ coverage of at least ``level``).  The noise is the same statistic between
 successive A runs (A/A: ``A[i+1] - A[i]``, which share a run each, so their
 interval is indicative only) and the median of its absolute value: what two
 runs of one variant differ by on this machine now.  An effect is beyond noise
-when its interval lies above zero; the A/A interval shows how wide a null
-effect looks.
+when its interval leaves out zero (``*_beyond_noise``); the A/A interval shows
+how wide a null effect looks.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ from tvc_testing.fixtures import next_domain_id
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_bringup_graph as graph_bench  # noqa: E402  (its graph run with the latency probe)
 
-ROUNDS = 8
-SECONDS = 20.0          # wall s sampled per run
+ROUNDS = 10             # 10 paired differences: the sign-test interval drops the extreme one at each end
+SECONDS = 14.0          # wall s sampled per run (20 runs: about 7 min with warm-up, start and stop)
 WARM_UP = 4.0           # wall s after start before sampling (discovery, the plant's calibration)
 FIXED_DOMAINS = range(74, 98)   # the fixed DDS domains of the other benches (bench_bringup_graph's 77 among them)
 
@@ -153,22 +153,25 @@ def report(prefix: str, result: PairedResult, names: tuple[str, str] = ('off', '
 
     ``<prefix>_<A>_latency_p50/p99``, ``<prefix>_<B>_latency_p50/p99``: median over the rounds
     of each run's percentile; ``<prefix>_added_latency_p50/p99_median`` with ``_ci95_low`` and
-    ``_ci95_high``: the paired difference B - A; ``<prefix>_noise_latency_p50/p99_median``,
-    ``_ci95_low/_high`` and ``_abs_median``: the same between successive A runs (A/A);
-    ``<prefix>_ci_coverage``: the sign-test intervals' exact coverage.
+    ``_ci95_high``: the paired difference B - A, and ``_beyond_noise``: 1 when that interval
+    leaves out zero; ``<prefix>_noise_latency_p50/p99_median``, ``_ci95_low/_high`` and
+    ``_abs_median``: the same between successive A runs (A/A); ``<prefix>_added_ci_coverage``:
+    the sign-test interval's exact coverage.
     """
     for column, q in enumerate(('p50', 'p99')):
         for name, x in zip(names, (result.a, result.b)):
             print(f'{prefix}_{name}_latency_{q}: {np.nanmedian(x[:, column]) * 1e3:.3f} ms', flush=True)
-        med, lo, hi, cov = result.added(column)
+        med, lo, hi, _ = result.added(column)
         print(f'{prefix}_added_latency_{q}_median: {med * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_added_latency_{q}_ci95_low: {lo * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_added_latency_{q}_ci95_high: {hi * 1e3:.3f} ms', flush=True)
+        print(f'{prefix}_added_latency_{q}_beyond_noise: {int(lo > 0 or hi < 0)} bool', flush=True)
         med, lo, hi, _ = result.noise(column)
         print(f'{prefix}_noise_latency_{q}_median: {med * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_noise_latency_{q}_ci95_low: {lo * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_noise_latency_{q}_ci95_high: {hi * 1e3:.3f} ms', flush=True)
-        print(f'{prefix}_noise_latency_{q}_abs_median: {np.median(np.abs(result.aa(column))) * 1e3:.3f} ms', flush=True)
+        aa = np.median(np.abs(result.aa(column))) if result.aa(column).size else math.nan
+        print(f'{prefix}_noise_latency_{q}_abs_median: {aa * 1e3:.3f} ms', flush=True)
     print(f'{prefix}_added_ci_coverage: {result.added(0)[3] * 100:.1f} %', flush=True)
     print(f'{prefix}_rounds: {result.a.shape[0]} count', flush=True)
     print(f'{prefix}_samples_per_run: {int(np.median(result.counts))} count', flush=True)
