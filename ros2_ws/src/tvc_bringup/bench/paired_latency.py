@@ -15,8 +15,9 @@ coverage of at least ``level``).  The noise is the same statistic between
 successive A runs (A/A: ``A[i+1] - A[i]``, which share a run each, so their
 interval is indicative only) and the median of its absolute value: what two
 runs of one variant differ by on this machine now.  An effect is beyond noise
-when its interval leaves out zero (``*_beyond_noise``); the A/A interval shows
-how wide a null effect looks.
+(``*_beyond_noise``) when its interval leaves out zero and its median exceeds
+that A/A median absolute difference; the A/A interval shows how wide a null
+effect looks (one that leaves out zero says the load drifted during the run).
 """
 
 from __future__ import annotations
@@ -113,6 +114,16 @@ class PairedResult:
         return median_ci(self.aa(column))
 
 
+def beyond_noise(median: float, low: float, high: float, noise: float) -> bool:
+    """Whether a paired effect is measurable: its interval leaves out zero and it exceeds the A/A noise.
+
+    ``noise`` is the median absolute difference between successive A runs: an
+    interval that leaves out zero by less than that is the machine's drift between
+    runs, not the variant (both s, or any one unit).
+    """
+    return (low > 0.0 or high < 0.0) and abs(median) > noise
+
+
 def percentiles(lat: np.ndarray) -> tuple[float, float]:
     """p50 and p99 of latencies, s (NaN without samples)."""
     return (float(np.percentile(lat, 50)), float(np.percentile(lat, 99))) if lat.size else (math.nan, math.nan)
@@ -153,8 +164,8 @@ def report(prefix: str, result: PairedResult, names: tuple[str, str] = ('off', '
 
     ``<prefix>_<A>_latency_p50/p99``, ``<prefix>_<B>_latency_p50/p99``: median over the rounds
     of each run's percentile; ``<prefix>_added_latency_p50/p99_median`` with ``_ci95_low`` and
-    ``_ci95_high``: the paired difference B - A, and ``_beyond_noise``: 1 when that interval
-    leaves out zero; ``<prefix>_noise_latency_p50/p99_median``, ``_ci95_low/_high`` and
+    ``_ci95_high``: the paired difference B - A, and ``_beyond_noise`` (:func:`beyond_noise`, 1 or
+    0); ``<prefix>_noise_latency_p50/p99_median``, ``_ci95_low/_high`` and
     ``_abs_median``: the same between successive A runs (A/A); ``<prefix>_added_ci_coverage``:
     the sign-test interval's exact coverage.
     """
@@ -162,16 +173,17 @@ def report(prefix: str, result: PairedResult, names: tuple[str, str] = ('off', '
         for name, x in zip(names, (result.a, result.b)):
             print(f'{prefix}_{name}_latency_{q}: {np.nanmedian(x[:, column]) * 1e3:.3f} ms', flush=True)
         med, lo, hi, _ = result.added(column)
+        aa = result.aa(column)
+        noise = float(np.median(np.abs(aa))) if aa.size else math.nan
         print(f'{prefix}_added_latency_{q}_median: {med * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_added_latency_{q}_ci95_low: {lo * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_added_latency_{q}_ci95_high: {hi * 1e3:.3f} ms', flush=True)
-        print(f'{prefix}_added_latency_{q}_beyond_noise: {int(lo > 0 or hi < 0)} bool', flush=True)
+        print(f'{prefix}_added_latency_{q}_beyond_noise: {int(beyond_noise(med, lo, hi, noise))} bool', flush=True)
         med, lo, hi, _ = result.noise(column)
         print(f'{prefix}_noise_latency_{q}_median: {med * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_noise_latency_{q}_ci95_low: {lo * 1e3:.3f} ms', flush=True)
         print(f'{prefix}_noise_latency_{q}_ci95_high: {hi * 1e3:.3f} ms', flush=True)
-        aa = np.median(np.abs(result.aa(column))) if result.aa(column).size else math.nan
-        print(f'{prefix}_noise_latency_{q}_abs_median: {aa * 1e3:.3f} ms', flush=True)
+        print(f'{prefix}_noise_latency_{q}_abs_median: {noise * 1e3:.3f} ms', flush=True)
     print(f'{prefix}_added_ci_coverage: {result.added(0)[3] * 100:.1f} %', flush=True)
     print(f'{prefix}_rounds: {result.a.shape[0]} count', flush=True)
     print(f'{prefix}_samples_per_run: {int(np.median(result.counts))} count', flush=True)

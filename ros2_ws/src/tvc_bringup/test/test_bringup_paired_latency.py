@@ -41,3 +41,11 @@ def test_added_latency_and_noise_from_per_run_percentiles():
     assert result.noise(0)[0] == pytest.approx(np.median(np.diff(a[:, 0])))
     result.b[2, 0] = np.nan                          # a run without samples is left out
     assert result.added(0)[:3] == pytest.approx((0.5e-3, 0.5e-3, 0.5e-3))
+
+
+def test_beyond_noise_needs_an_interval_without_zero_and_more_than_the_aa_noise():
+    assert paired_latency.beyond_noise(1.0, 0.5, 1.5, 0.3)
+    assert paired_latency.beyond_noise(-1.0, -1.5, -0.5, 0.3)           # a measurable reduction
+    assert not paired_latency.beyond_noise(1.0, -0.1, 1.5, 0.3)          # the interval holds zero
+    assert not paired_latency.beyond_noise(0.2, 0.1, 0.4, 0.3)           # within the run-to-run drift
+    assert not paired_latency.beyond_noise(1.0, 0.5, 1.5, float('nan'))  # no A/A noise to judge by
