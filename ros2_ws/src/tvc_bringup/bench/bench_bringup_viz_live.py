@@ -8,16 +8,17 @@ Foxglove app subscribes with that layout open, its panels' topics), as a
 paired comparison (:mod:`paired_latency`: its ``ROUNDS`` rounds, alternating
 order): ``viz_live_off/on_latency_p50/p99``, ``viz_live_added_latency_*``
 with its sign-test interval and the A/A noise ``viz_live_noise_latency_*``
-(the goal: the added latency within the noise, its interval holding zero).
+(the goal, none measurable beyond noise: ``viz_live_added_latency_*_beyond_noise: 0``).
 Process CPU is sampled after the warm-up: ``viz_live_server_cpu`` and the
-client's ``viz_live_client_rate``/``_bandwidth`` over the B runs (their ratio
-``viz_live_server_cpu_per_message``: the server's process, rclpy's take and
-dispatch, the middleware's and the SDK's threads; ``bench_viz_live_log`` has
-the SDK's log path alone), ``viz_rig_markers_cpu`` over all runs.  Two single runs follow: a client of
-every channel the server advertises (``viz_live_all_*``, the raw IMUs and the
-ground truth too), and the server with no client (``viz_live_unwatched_*``:
-it then holds no subscription); their latency percentiles are one run each,
-to be read against the A runs' and the noise.
+client's ``viz_live_client_rate``/``_bandwidth`` over the B runs, and their
+ratio ``viz_live_server_cpu_per_message`` (the server's whole process: rclpy's
+take and dispatch, the middleware's and the SDK's threads; ``bench_viz_live_log``
+has the SDK's log path alone); ``viz_rig_markers_cpu`` over all runs.  Two
+single runs follow: a client of every channel the server advertises
+(``viz_live_all_*``, the raw IMUs and the ground truth too), and the server
+with no client (``viz_live_unwatched_*``: it then holds no subscription);
+their latency percentiles are one run each, to be read against the A runs'
+and the noise.
 
 ``python bench_bringup_viz_live.py [ROUNDS [SECONDS]]`` runs fewer or shorter rounds.
 """
