@@ -12,9 +12,10 @@ Figures (``NAME: VALUE UNIT``):
   with authentication off (A) and on (B, keys made in a temporary directory),
   as a paired comparison (:mod:`paired_latency`: its ``ROUNDS`` rounds of one run
   each, alternating order): ``auth_off/on_latency_p50/p99``,
-  ``auth_added_latency_p50/p99_median`` with its ``_ci95_low/high`` (the goal:
-  p99 at most 0.1 ms) and the A/A noise ``auth_noise_latency_*``.  On a loaded
-  machine the wall-clock difference is noise around the CPU cost above.
+  ``auth_added_latency_p50/p99_median`` with its ``_ci95_low/high`` and the
+  A/A noise ``auth_noise_latency_*``.  The goal, at most 0.1 ms added to the
+  p99, is shown when ``auth_added_latency_p99_ci95_high`` is at most 0.1 ms.  On
+  a loaded machine the wall-clock difference is noise around the CPU cost above.
 
 ``python bench_bringup_auth.py [ROUNDS [SECONDS]]`` runs fewer or shorter rounds.
 """
