@@ -24,7 +24,7 @@ copy of the platform, so that the MPU-6050's +-2 g saturation check does not
 reject BROAD's fast trials.
 
 Held-out figures (leave-one-out, :func:`tvc_estimation.holdout.leave_one_out`):
-the ``inertial`` filter's motion bias gain is chosen from :data:`INERTIAL_GRID`
+the ``inertial`` filter's motion bias gain and gate are chosen from :data:`INERTIAL_GRID`
 on five trials and scored on the sixth, for each trial, at the decimated
 47.6 Hz and at the native 285.7 Hz (block size 1: the raw samples), beside
 VQF on the same samples.  The in-sample lines are the ``inclination``
@@ -54,9 +54,10 @@ DATA_DIR = next((p / 'shared' / 'data' / 'broad' for p in Path(__file__).resolve
                  if (p / 'shared' / 'data' / 'broad').is_dir()), Path('shared/data/broad'))
 DECIMATION = 6
 BROAD_ACCEL_RANGE = 16 * 9.81     # m/s^2, the BROAD IMU's range (myon aktos-t, +-16 g)
-#: (inertial_tau s, inertial_ki 1/s) the leave-one-out protocol chooses from: VQF's 3 s low-pass
-#: with the bias learning in motion at two rates (at rest it always learns).
-INERTIAL_GRID = ((3.0, 0.02), (3.0, 0.05))
+#: (inertial_ki 1/s, inertial_bias_gate m/s^2) the leave-one-out protocol chooses from (VQF's 3 s
+#: low-pass): the bias learning in motion at two rates, from samples within two distances of
+#: gravity alone (at rest it always learns).
+INERTIAL_GRID = tuple((ki, gate) for gate in (0.6, 1.0) for ki in (0.02, 0.05))
 
 
 def decimate(trial: dict, factor: int = DECIMATION) -> dict:
@@ -104,9 +105,9 @@ def run_vqf(d: dict) -> np.ndarray:
 def held_out(trials: dict[str, dict], factor: int, platform, rate: str) -> None:
     """Print the leave-one-out held-out RMSE of each trial at ``rate`` beside VQF, and their means."""
     data = {name: decimate(t, factor) for name, t in trials.items()}
-    scores = {(tau, ki): {name: inclination_rmse(run_tvc(d, platform, 'inertial', inertial_tau=tau,
-                                                         inertial_ki=ki), d['quat'], d['movement'])
-                          for name, d in data.items()} for tau, ki in INERTIAL_GRID}
+    scores = {(ki, gate): {name: inclination_rmse(run_tvc(d, platform, 'inertial', inertial_ki=ki,
+                                                          inertial_bias_gate=gate), d['quat'], d['movement'])
+                           for name, d in data.items()} for ki, gate in INERTIAL_GRID}
     tvc, ref = [], []
     for fold in leave_one_out(scores):
         d = data[fold.trial]
@@ -114,7 +115,7 @@ def held_out(trials: dict[str, dict], factor: int, platform, rate: str) -> None:
         tvc.append(fold.held_out_score)
         ref.append(vqf_rmse)
         print(f'broad_{rate}_{fold.trial}_tvc_heldout_incl_rmse: {fold.held_out_score:.3f} deg '
-              f'(tau {fold.candidate[0]} s, ki {fold.candidate[1]} /s '
+              f'(ki {fold.candidate[0]} /s, bias gate {fold.candidate[1]} m/s^2 '
               f'chosen on the other {len(fold.tuned_on)})')
         print(f'broad_{rate}_{fold.trial}_vqf_incl_rmse: {vqf_rmse:.3f} deg')
     print(f'broad_{rate}_mean_tvc_heldout_incl_rmse: {np.mean(tvc):.3f} deg')

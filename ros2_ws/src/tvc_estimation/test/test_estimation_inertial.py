@@ -139,8 +139,11 @@ def test_estimator_runs_the_inertial_filter_and_retunes_it():
     for k in range(150):                                                 # 2 s rest calibration, then on
         e = est.update(k * DT, np.array([0.002, 0.0, 0.0]), np.array([0.0, 0.0, G]))
     assert est.calibrated and abs(e.theta) < 1e-6
-    est.retune(inertial_tau=4.0, inertial_ki=0.1)
-    assert (est.filter.tau, est.filter.ki) == (4.0, 0.1)
+    assert est.filter.bias_gate == EstimatorConfig().inertial_bias_gate
+    est.retune(inertial_tau=4.0, inertial_ki=0.1, inertial_bias_gate=1.0)
+    assert (est.filter.tau, est.filter.ki, est.filter.bias_gate) == (4.0, 0.1, 1.0)
+    with pytest.raises(ValueError, match='inertial_bias_gate'):
+        est.retune(inertial_bias_gate=0.0)
     with pytest.raises(ValueError, match='inertial_tau'):
         est.retune(inertial_tau=0.0)
     with pytest.raises(ValueError, match='inertial_ki'):
@@ -156,3 +159,29 @@ def test_bias_does_not_learn_while_the_specific_force_is_off_g():
         f.update(0.05, np.array([0.01, 0.0, 1.0]), force)
     np.testing.assert_allclose(f.bias, 0.0)
     assert tilt_angle(f.rotation, np.eye(3)) > 0.0
+
+
+@pytest.mark.parametrize('a', [0.3, 1.0, 2.0])
+def test_gravity_alone_measures_the_acceleration_not_the_magnitude(a):
+    """Level estimate, ``s = g u + a x``: the distance to gravity is ``a`` exactly, where the
+    magnitude test sees ``sqrt(g^2 + a^2) - g`` (0.05 m/s^2 at a = 1: it would let the bias learn)."""
+    f = InertialInclinationFilter(bias_gate=0.6, gravity=G)
+    f.reset(np.eye(3))
+    force = np.array([a, 0.0, G])
+    assert math.hypot(G, a) - G < 0.3                                      # the magnitude test passes
+    assert f.gravity_alone(force) == (a < 0.6)
+    tilted = rotation_vector_matrix(np.array([0.0, 0.4, 0.0]))            # the estimate's up turns with it
+    f.reset(tilted)
+    assert f.gravity_alone(tilted.T @ force) == (a < 0.6)
+
+
+def test_bias_does_not_learn_from_a_horizontal_acceleration_at_g():
+    """Turning at 1 rad/s with a body-fixed 1 m/s^2 horizontal acceleration (|s| - g = 0.05 m/s^2):
+    the low-pass in I averages it out, the vector test keeps the bias from learning it."""
+    force = np.array([1.0, 0.0, math.sqrt(G ** 2 - 1.0)])                 # |s| = g exactly
+    f = InertialInclinationFilter(tau=1.0, ki=0.1, gravity=G, bias_gate=0.6)
+    f.initialise(np.array([0.0, 0.0, G]))
+    for _ in range(400):                                                    # 20 s
+        f.update(0.05, np.array([0.0, 0.0, 1.0]), force)
+    assert not f.at_rest
+    np.testing.assert_allclose(f.bias, 0.0)

@@ -51,7 +51,7 @@ IMUS = ('lower', 'upper')
 # Tuning values that may change while running.
 TUNABLE = ('weight', 'mahony_kp', 'mahony_ki', 'accel_gate', 'innovation_scale', 'recovery_time',
            'inclination_kp', 'inclination_ki', 'inclination_tau', 'inertial_tau', 'inertial_ki',
-           'gap_periods')
+           'inertial_bias_gate', 'gap_periods')
 _PERIOD_HISTORY = 25
 
 
@@ -89,6 +89,9 @@ class EstimatorConfig:
         Time constant of the ``inertial`` filter's Butterworth low-pass, s.
     inertial_ki : float
         Its motion bias-tracking gain, 1/s.
+    inertial_bias_gate : float
+        Its bias learns in motion only while the specific force is within
+        this of gravity along the estimated up direction, m/s^2.
     gap_periods : float
         A step longer than this many nominal periods is a gap.
     calibration : CalibrationLimits
@@ -109,6 +112,7 @@ class EstimatorConfig:
     inclination_tau: float = 3.0
     inertial_tau: float = 3.0
     inertial_ki: float = 0.02
+    inertial_bias_gate: float = 0.6
     gap_periods: float = 5.0
     calibration: CalibrationLimits = field(default_factory=CalibrationLimits)
 
@@ -127,7 +131,7 @@ class EstimatorConfig:
                      'inertial_ki'):
             if not getattr(self, name) >= 0.0:
                 out.append(f'{name}={getattr(self, name)}: must be >= 0')
-        for name in ('inclination_tau', 'inertial_tau', 'innovation_scale'):
+        for name in ('inclination_tau', 'inertial_tau', 'inertial_bias_gate', 'innovation_scale'):
             if not getattr(self, name) > 0.0:
                 out.append(f'{name}={getattr(self, name)}: must be > 0')
         if not self.recovery_time >= 0.0:
@@ -234,7 +238,8 @@ class AttitudeEstimator:
         c = self.config
         if c.filter == 'inertial':
             return InertialInclinationFilter(c.inertial_tau, c.inertial_ki, gravity=self.gravity,
-                                             bias_limit=c.calibration.gyro_bias_max)
+                                             bias_limit=c.calibration.gyro_bias_max,
+                                             bias_gate=c.inertial_bias_gate)
         if c.filter == 'complementary':
             return ComplementaryFilter(c.joint, c.weight, self.platform.daq.period)
         if c.filter == 'inclination':
@@ -261,7 +266,7 @@ class AttitudeEstimator:
             f.kp, f.ki, f.accel_gate = c.mahony_kp, c.mahony_ki, c.accel_gate
             f.innovation_scale, f.recovery_time = c.innovation_scale, c.recovery_time
         elif isinstance(f, InertialInclinationFilter):
-            f.tau, f.ki = c.inertial_tau, c.inertial_ki
+            f.tau, f.ki, f.bias_gate = c.inertial_tau, c.inertial_ki, c.inertial_bias_gate
         else:
             f.kp, f.ki, f.tau = c.inclination_kp, c.inclination_ki, c.inclination_tau
 

@@ -60,8 +60,10 @@ def _estimator_spec() -> ParamSpec:
              'frame (VQF\'s default)', 's', 1e-3, 1000.0),
         tune('inertial_tau', 'inertial: Butterworth accelerometer low-pass time constant in the '
              'inertial frame (VQF\'s default 3 s)', 's', 1e-3, 1000.0),
-        tune('inertial_ki', 'inertial: gyro-bias tracking gain in motion, while | |s| - g | < 0.3 m/s^2 '
-             '(0: at rest only)', '1/s', 0.0, 100.0),
+        tune('inertial_ki', 'inertial: gyro-bias tracking gain in motion, while the specific force is '
+             'gravity alone (inertial_bias_gate; 0: at rest only)', '1/s', 0.0, 100.0),
+        tune('inertial_bias_gate', 'inertial: the bias learns in motion while | s - g up | is below this',
+             'm/s^2', 1e-3, 100.0),
         tune('gap_periods', 'a step longer than this many nominal periods is bridged on the gyro alone',
              '', 1.0, _BIG),
         limit('duration', 'rest window at the start, vertical (sec. 5.4.1)', 's', 1e-3, 600.0),

@@ -40,10 +40,16 @@ rejection", Information Fusion 91, 2023):
   - motion: the correction's rotation vector, turned into the body frame and
     divided by dt, is the rate the gyro missed; the bias integrates it with
     gain ``ki`` (Mahony et al. 2008's integral term, with the correction as
-    the error signal), only on samples whose specific force is within
-    ``bias_gate`` of g (the magnitude test gates the bias, not the attitude:
-    while translating, the correction follows the acceleration left in the
-    low-pass, which is no gyro error).
+    the error signal), only on samples whose specific force ``s`` is gravity
+    alone, ``|s - g u| < bias_gate`` with ``u`` the estimated up direction in
+    S (the test gates the bias, not the attitude: while translating, the
+    correction follows the acceleration left in the low-pass, which is no
+    gyro error).  The vector test sees a horizontal acceleration ``a`` at
+    first order, where the magnitude test ``| |s| - g |`` sees only about
+    ``a^2 / 2g``: on BROAD at 285.7 Hz the magnitude test (0.3 m/s^2) let
+    the slow translation (trial 10) teach the bias, 0.308 against 0.297 deg
+    with the vector test at ki 0.02, while learning less from the slow
+    rotation (trial 02, 0.417 against 0.415 deg).
 
 Heading is left to the gyro (unobservable without a magnetometer).  A
 magnitude-based accelerometer weight (``| |s| - g |``) is deliberately absent:
@@ -122,9 +128,10 @@ class InertialInclinationFilter:
     gravity : float
         |g|, m/s^2.
     bias_gate : float
-        The bias learns in motion only while ``| |s| - g |`` is below this,
-        m/s^2: the correction is then the gyro's error, not a translation's
-        acceleration left in the low-pass.
+        The bias learns in motion only while ``|s - g u|`` (the specific
+        force less gravity along the estimated up direction ``u``) is below
+        this, m/s^2: the correction is then the gyro's error, not a
+        translation's acceleration left in the low-pass.
     """
 
     name = 'inertial'
@@ -132,7 +139,7 @@ class InertialInclinationFilter:
     def __init__(self, tau: float = 3.0, ki: float = 0.0, bias_limit: float = 0.1,
                  rest_gyro: float = math.radians(2.0), rest_accel: float = 0.5,
                  rest_time: float = 1.5, rest_tau: float = 0.5, gravity: float = 9.81,
-                 bias_gate: float = 0.3):
+                 bias_gate: float = 0.6):
         self.tau = tau
         self.ki = ki
         self.gravity = gravity
@@ -171,6 +178,11 @@ class InertialInclinationFilter:
         """Restart level with the measured up direction (the low-pass starts at steady state on it)."""
         self.reset(align_to_vertical(np.asarray(specific_force, dtype=float)))
         self._start_lowpass(self._inertial @ specific_force)
+
+    def gravity_alone(self, specific_force: np.ndarray) -> bool:
+        """Whether ``specific_force`` (S, m/s^2) is within ``bias_gate`` of gravity along the estimated up."""
+        up = self.rotation[2, :]                                    # F's z axis in S
+        return float(np.linalg.norm(specific_force - self.gravity * up)) < self.bias_gate
 
     def _start_lowpass(self, x: np.ndarray) -> None:
         self._lowpass = np.array(x, dtype=float)
@@ -225,8 +237,7 @@ class InertialInclinationFilter:
         if float(np.linalg.norm(low)) > 0.0:
             correction = align_to_vertical(self._delta @ low)
             self._delta = orthonormalize(correction @ self._delta)
-            if self.ki > 0.0 and not self.at_rest and \
-                    abs(float(np.linalg.norm(specific_force)) - self.gravity) < self.bias_gate:
+            if self.ki > 0.0 and not self.at_rest and self.gravity_alone(specific_force):
                 e = 0.5 * np.array([correction[2, 1] - correction[1, 2], correction[0, 2] - correction[2, 0],
                                     correction[1, 0] - correction[0, 1]])    # small rotation vector, F
                 missed = self.rotation.T @ e / dt                           # rate the gyro missed, S
