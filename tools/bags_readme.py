@@ -107,18 +107,23 @@ model.  On a rig's bags the same command gives the overlay to run this table's l
 CONTROLLERS = """## Which controller the thesis's method picks now (sec. 6.5, 7.1)
 
 With the future-work controllers of sec. 7.1 beside P, PI and the model-based one (circle of
-sec. 6.1.3, gimbaled, load 1, encoders as built, second lap; `docs/controller_evaluation.md`):
-robust inverse dynamics (`controller:=robust_id`), with 0.122 deg max error on the nominal plant
-(86 % below P's 0.864 deg, 30 % below the model-based 0.174 deg) and, over 64 plants drawn from
-the stated parameter spreads (`evaluate --draws 64 --seed 1`), a median 0.243 deg and a 95th
-percentile 0.335 deg, 23 % and 42 % below the model-based controller.  It is best on 86 % of the
-plants, and 91 % of the pairs of controllers are ordered on each plant as the medians order
-them: the top and bottom of the ranking hold, model-based against computed torque (medians
-0.317, 0.337 deg) and P against P with gravity compensation swap from plant to plant.  Gravity
-compensation alone does not help on the circle (P's error is lag, not droop).  At valve reversals
-P and PI take the chambers to the 30 bar seal rating, where the seals' leakage holds them (30.4
-and 30.5 bar on the nominal plant, offline loop); the speed-feedforward laws stay below it (24 to
-29 bar).
+sec. 6.1.3, gimbaled, load 1, encoders as built, second lap; `docs/controller_evaluation.md`),
+with the seals' leakage above their 30 bar rating in the plant: robust inverse dynamics
+(`controller:=robust_id`), with 0.122 deg max error on the nominal plant (85 % below P's
+0.822 deg, 30 % below the model-based 0.174 deg) and, over 64 plants drawn from the stated
+parameter spreads (`evaluate controllers.yaml --draws 64 --seed 1 --workers 1`), a median
+0.238 deg and a 95th percentile 0.335 deg, 25 % and 42 % below the model-based controller
+(0.316 / 0.581 deg) and 74 % and 67 % below P (0.916 / 1.021 deg).  It is best on 86 % of the
+plants (55 of 64; computed torque on 8), ahead of the model-based law on 63, and its worst
+plant (0.349 deg) is better than the model-based median; 91 % of the pairs of controllers are
+ordered on each plant as the medians order them: the top and bottom of the ranking hold,
+model-based against computed torque (medians 0.316, 0.337 deg, model-based ahead on 53 % of
+the plants) and P against P with gravity compensation (50 %) swap from plant to plant.  The
+drawn valve gain moves every law's error most.  Gravity compensation alone does not help on
+the circle (P's error is lag, not droop).  At valve reversals P and PI take the chambers to the
+30 bar seal rating, where the seals' leakage holds them (95th percentiles 30.7 and 32.2 bar;
+PI above the rating for 0.2 s of the lap); the model-based law stays near the supply (18.4
+bar), computed torque and the robust law reach 28.6 and 30.7 bar.
 """
 
 ESTIMATORS = """## The estimators now (sec. 5.4, 7.1)
