@@ -129,22 +129,34 @@ bar), computed torque and the robust law reach 28.6 and 30.7 bar.
 ESTIMATORS = """## The estimators now (sec. 5.4, 7.1)
 
 Free motion, BROAD (six trials, `bench_estimation_broad.py`; the project's filter's motion bias
-gain chosen leave-one-out, every trial scored with the gain chosen on the other five, VQF 2.1.2
-with its defaults on the same samples): the `inertial` filter (`tvc_estimation/inertial_inclination.py`:
-VQF's structure, an accelerometer low-passed in the almost-inertial frame, with a two-sample
-coning-corrected strapdown, the gyro bias learnt at rest and, while the specific force is within
-0.3 m/s^2 of g, in motion) holds a mean inclination RMSE of 0.563 deg against VQF's 0.626 deg
-at the decimated 47.6 Hz (10 % lower; the fast-rotation trial 1.121 against 1.477 deg:
-block-mean gyro samples do not commute over a fast rotation, and `exp(w dt)` misses the
-coning), but 0.536 deg against
-VQF's 0.533 deg at the native 285.7 Hz, where the coning is six times smaller: there VQF stays
-ahead, by 0.003 deg (the slow-rotation trial 0.417 against 0.429 deg, the slow-translation trial
-0.327 against 0.299 deg; per-trial lines in `make bench`).
+gain and gate chosen leave-one-out, every trial scored with the pair chosen on the other five
+from ki 0.02, 0.05 /s and gate 0.6, 1.0 m/s^2, VQF 2.1.2 with its defaults on the same
+samples): the `inertial` filter (`tvc_estimation/inertial_inclination.py`: VQF's structure, an
+accelerometer low-passed in the almost-inertial frame, with a two-sample coning-corrected
+strapdown, the gyro bias learnt at rest and, in motion, while the specific force is within the
+gate of gravity along the estimated up direction) holds a mean inclination RMSE of 0.561 deg
+against VQF's 0.626 deg at the decimated 47.6 Hz (10 % lower; the fast-rotation trial 1.121
+against 1.477 deg: block-mean gyro samples do not commute over a fast rotation, and `exp(w dt)`
+misses the coning), and 0.532 deg against VQF's 0.533 deg at the native 285.7 Hz, where the
+coning is six times smaller: a tie, not a lead (per trial ours / VQF: slow rotation 0.415 / 0.429,
+fast rotation 1.034 / 1.023, slow translation 0.309 / 0.299, fast translation 0.461 / 0.470,
+tapping 0.614 / 0.607, vibration 0.360 / 0.370 deg; per-trial lines in `make bench`).  The
+native-rate gap was the bias learning in motion: gated by `| |s| - g | < 0.3 m/s^2`, blind at
+first order to a horizontal acceleration, it learnt from the slow translation (0.295 deg without
+learning in motion, 0.308 and 0.327 at ki 0.02 and 0.05 /s); the vector gate `|s - g u|` keeps
+it to 0.297 and 0.301 while the rotation trials still gain (slow rotation 0.444 without learning
+in motion, 0.396 at ki 0.05, gate 0.6).  The held-out lead is lost where the fold's choice falls
+on the wider gate (trial 10: 0.309 with gate 1.0, 0.301 with 0.6); with the gate fixed at 0.6 (a
+choice made on all six trials, so not held out) the held-out mean is 0.529 deg.  What is left is
+the fast-rotation trial, 0.003 to 0.016 deg behind VQF with or without learning in motion;
+neither VQF's motion-bias measurement through the low-passed rotation matrix (in-sample at ki
+0.05 /s, gate 0.6: a 0.526 deg mean as without it, 1.034 deg on that trial) nor a slower rest low-pass (rest_tau 1 or 2 s) or a tighter rest threshold (1 deg/s)
+moved it by more than 0.003 deg.
 Weighting the accelerometer itself by `| |s| - g |` (a Cauchy weight of scale 1 m/s^2 on the
 low-pass input) biases the inertial-frame average on translations: the fast-translation trial
-went from 0.5 to 16 deg.  The same test gating only the bias learning in motion helps the
-rotation trials (slow rotation at 47.6 Hz 0.529 to 0.502 deg, at 285.7 Hz 0.442 to 0.417 deg)
-and costs the slow-translation trial less than ungated learning (47.6 Hz: 0.288 deg without
+went from 0.5 to 16 deg.  The same test gating only the bias learning in motion (the gate before
+the vector one) helped the rotation trials (slow rotation at 47.6 Hz 0.529 to 0.502 deg, at
+285.7 Hz 0.442 to 0.417 deg) and cost the slow-translation trial less than ungated learning (47.6 Hz: 0.288 deg without
 learning in motion, 0.299 gated, 0.334 ungated at ki = 0.02 /s).
 
 On the joint, the simulated closed-loop circle of the homokinetic platform
