@@ -107,39 +107,56 @@ model.  On a rig's bags the same command gives the overlay to run this table's l
 CONTROLLERS = """## Which controller the thesis's method picks now (sec. 6.5, 7.1)
 
 With the future-work controllers of sec. 7.1 beside P, PI and the model-based one (circle of
-sec. 6.1.3, gimbaled, load 1, encoders as built, second lap; `docs/controller_evaluation.md`):
-robust inverse dynamics (`controller:=robust_id`), with 0.122 deg max error on the nominal plant
-(86 % below P's 0.864 deg, 30 % below the model-based 0.174 deg) and, over 64 plants drawn from
-the stated parameter spreads (`evaluate --draws 64 --seed 1`), a median 0.243 deg and a 95th
-percentile 0.335 deg, 23 % and 42 % below the model-based controller.  It is best on 86 % of the
-plants, and 91 % of the pairs of controllers are ordered on each plant as the medians order
-them: the top and bottom of the ranking hold, model-based against computed torque (medians
-0.317, 0.337 deg) and P against P with gravity compensation swap from plant to plant.  Gravity
-compensation alone does not help on the circle (P's error is lag, not droop).  At valve reversals
-P and PI take the chambers to the 30 bar seal rating, where the seals' leakage holds them (30.4
-and 30.5 bar on the nominal plant, offline loop); the speed-feedforward laws stay below it (24 to
-29 bar).
+sec. 6.1.3, gimbaled, load 1, encoders as built, second lap; `docs/controller_evaluation.md`),
+with the seals' leakage above their 30 bar rating in the plant: robust inverse dynamics
+(`controller:=robust_id`), with 0.122 deg max error on the nominal plant (85 % below P's
+0.822 deg, 30 % below the model-based 0.174 deg) and, over 64 plants drawn from the stated
+parameter spreads (`evaluate controllers.yaml --draws 64 --seed 1 --workers 1`), a median
+0.238 deg and a 95th percentile 0.335 deg, 25 % and 42 % below the model-based controller
+(0.316 / 0.581 deg) and 74 % and 67 % below P (0.916 / 1.021 deg).  It is best on 86 % of the
+plants (55 of 64; computed torque on 8), ahead of the model-based law on 63, and its worst
+plant (0.349 deg) is better than the model-based median; 91 % of the pairs of controllers are
+ordered on each plant as the medians order them: the top and bottom of the ranking hold,
+model-based against computed torque (medians 0.316, 0.337 deg, model-based ahead on 53 % of
+the plants) and P against P with gravity compensation (50 %) swap from plant to plant.  The
+drawn valve gain moves every law's error most.  Gravity compensation alone does not help on
+the circle (P's error is lag, not droop).  At valve reversals P and PI take the chambers to the
+30 bar seal rating, where the seals' leakage holds them (95th percentiles 30.7 and 32.2 bar;
+PI above the rating for 0.2 s of the lap); the model-based law stays near the supply (18.4
+bar), computed torque and the robust law reach 28.6 and 30.7 bar.
 """
 
 ESTIMATORS = """## The estimators now (sec. 5.4, 7.1)
 
 Free motion, BROAD (six trials, `bench_estimation_broad.py`; the project's filter's motion bias
-gain chosen leave-one-out, every trial scored with the gain chosen on the other five, VQF 2.1.2
-with its defaults on the same samples): the `inertial` filter (`tvc_estimation/inertial_inclination.py`:
-VQF's structure, an accelerometer low-passed in the almost-inertial frame, with a two-sample
-coning-corrected strapdown, the gyro bias learnt at rest and, while the specific force is within
-0.3 m/s^2 of g, in motion) holds a mean inclination RMSE of 0.563 deg against VQF's 0.626 deg
-at the decimated 47.6 Hz (10 % lower; the fast-rotation trial 1.121 against 1.477 deg:
-block-mean gyro samples do not commute over a fast rotation, and `exp(w dt)` misses the
-coning), but 0.536 deg against
-VQF's 0.533 deg at the native 285.7 Hz, where the coning is six times smaller: there VQF stays
-ahead, by 0.003 deg (the slow-rotation trial 0.417 against 0.429 deg, the slow-translation trial
-0.327 against 0.299 deg; per-trial lines in `make bench`).
+gain and gate chosen leave-one-out, every trial scored with the pair chosen on the other five
+from ki 0.02, 0.05 /s and gate 0.6, 1.0 m/s^2, VQF 2.1.2 with its defaults on the same
+samples): the `inertial` filter (`tvc_estimation/inertial_inclination.py`: VQF's structure, an
+accelerometer low-passed in the almost-inertial frame, with a two-sample coning-corrected
+strapdown, the gyro bias learnt at rest and, in motion, while the specific force is within the
+gate of gravity along the estimated up direction) holds a mean inclination RMSE of 0.561 deg
+against VQF's 0.626 deg at the decimated 47.6 Hz (10 % lower; the fast-rotation trial 1.121
+against 1.477 deg: block-mean gyro samples do not commute over a fast rotation, and `exp(w dt)`
+misses the coning), and 0.532 deg against VQF's 0.533 deg at the native 285.7 Hz, where the
+coning is six times smaller: a tie, not a lead (per trial ours / VQF: slow rotation 0.415 / 0.429,
+fast rotation 1.034 / 1.023, slow translation 0.309 / 0.299, fast translation 0.461 / 0.470,
+tapping 0.614 / 0.607, vibration 0.360 / 0.370 deg; per-trial lines in `make bench`).  The
+native-rate gap was the bias learning in motion: gated by `| |s| - g | < 0.3 m/s^2`, blind at
+first order to a horizontal acceleration, it learnt from the slow translation (0.295 deg without
+learning in motion, 0.308 and 0.327 at ki 0.02 and 0.05 /s); the vector gate `|s - g u|` keeps
+it to 0.297 and 0.301 while the rotation trials still gain (slow rotation 0.444 without learning
+in motion, 0.396 at ki 0.05, gate 0.6).  The held-out lead is lost where the fold's choice falls
+on the wider gate (trial 10: 0.309 with gate 1.0, 0.301 with 0.6); with the gate fixed at 0.6 (a
+choice made on all six trials, so not held out) the held-out mean is 0.529 deg.  What is left is
+the fast-rotation trial, 0.003 to 0.016 deg behind VQF with or without learning in motion;
+neither VQF's motion-bias measurement through the low-passed rotation matrix (in-sample at ki
+0.05 /s, gate 0.6: a 0.526 deg mean as without it, 1.034 deg on that trial) nor a slower rest low-pass (rest_tau 1 or 2 s) or a tighter rest threshold (1 deg/s)
+moved it by more than 0.003 deg.
 Weighting the accelerometer itself by `| |s| - g |` (a Cauchy weight of scale 1 m/s^2 on the
 low-pass input) biases the inertial-frame average on translations: the fast-translation trial
-went from 0.5 to 16 deg.  The same test gating only the bias learning in motion helps the
-rotation trials (slow rotation at 47.6 Hz 0.529 to 0.502 deg, at 285.7 Hz 0.442 to 0.417 deg)
-and costs the slow-translation trial less than ungated learning (47.6 Hz: 0.288 deg without
+went from 0.5 to 16 deg.  The same test gating only the bias learning in motion (the gate before
+the vector one) helped the rotation trials (slow rotation at 47.6 Hz 0.529 to 0.502 deg, at
+285.7 Hz 0.442 to 0.417 deg) and cost the slow-translation trial less than ungated learning (47.6 Hz: 0.288 deg without
 learning in motion, 0.299 gated, 0.334 ungated at ki = 0.02 /s).
 
 On the joint, the simulated closed-loop circle of the homokinetic platform
