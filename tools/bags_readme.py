@@ -150,14 +150,14 @@ on the wider gate (trial 10: 0.309 with gate 1.0, 0.301 with 0.6); with the gate
 choice made on all six trials, so not held out) the held-out mean is 0.529 deg.  What is left is
 the fast-rotation trial, 0.003 to 0.016 deg behind VQF with or without learning in motion;
 neither VQF's motion-bias measurement through the low-passed rotation matrix (in-sample at ki
-0.05 /s, gate 0.6: a 0.526 deg mean as without it, 1.034 deg on that trial) nor a slower rest low-pass (rest_tau 1 or 2 s) or a tighter rest threshold (1 deg/s)
-moved it by more than 0.003 deg.
+0.05 /s, gate 0.6: a 0.526 deg mean as without it, 1.034 deg on that trial) nor a slower rest
+low-pass (rest_tau 1 or 2 s) or a tighter rest threshold (1 deg/s) moved it by more than 0.003 deg.
 Weighting the accelerometer itself by `| |s| - g |` (a Cauchy weight of scale 1 m/s^2 on the
 low-pass input) biases the inertial-frame average on translations: the fast-translation trial
 went from 0.5 to 16 deg.  The same test gating only the bias learning in motion (the gate before
 the vector one) helped the rotation trials (slow rotation at 47.6 Hz 0.529 to 0.502 deg, at
-285.7 Hz 0.442 to 0.417 deg) and cost the slow-translation trial less than ungated learning (47.6 Hz: 0.288 deg without
-learning in motion, 0.299 gated, 0.334 ungated at ki = 0.02 /s).
+285.7 Hz 0.442 to 0.417 deg) and cost the slow-translation trial less than ungated learning
+(47.6 Hz: 0.288 deg without learning in motion, 0.299 gated, 0.334 ungated at ki = 0.02 /s).
 
 On the joint, the simulated closed-loop circle of the homokinetic platform
 (`bench_bringup_estimation_sim.py`, the estimator out of the loop, lower IMU, seed 7): the
