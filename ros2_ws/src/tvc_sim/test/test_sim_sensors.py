@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import pickle
 from types import SimpleNamespace
 
 import numpy as np
@@ -313,3 +314,16 @@ def test_compiled_frame_equals_the_numpy_reference(joint):
                    forces=rng.uniform(-2e4, 2e4, 2), pa=rng.uniform(-5e5, 5e7, 2), pb=rng.uniform(-5e5, 5e7, 2),
                    ps=float(rng.uniform(-5e5, 5e7)))
         _assert_same_reading(fast.read(st), reference.read(st))
+
+
+def test_a_pickled_compiled_model_reads_on_from_where_it_was():
+    """A compiled sensor model sent to a worker process (pickled, as the identification's pool
+    does) carries its filter state and generator and reads what the original reads next."""
+    plant = PlantModel(PLATFORM, 'gimbaled', 'load1')
+    model = SensorModel(PLATFORM, seed=3, joint='gimbaled', compiled=True)
+    for k in range(5):
+        s = plant.advance(0.02, lambda t, k=k: np.full((2, np.size(t)), 0.05 * k))
+        model.read(s)
+    copy = pickle.loads(pickle.dumps(model))
+    s = plant.advance(0.02, lambda t: np.full((2, np.size(t)), 0.1))
+    _assert_same_reading(copy.read(s), model.read(s))

@@ -203,7 +203,29 @@ class SensorModel:
             self._state = np.zeros(self._lib.tvc_sensor_layout(1))
             self._in = np.empty(24)
             self._out = np.empty(2 * _CHANNELS)
-            self._ptr = tuple(a.ctypes.data for a in (self._params, self._state, self._in, self._out))
+            self._bind()
+
+    def _bind(self) -> None:
+        """The addresses of the compiled frame's arrays, passed on every call."""
+        self._ptr = tuple(a.ctypes.data for a in (self._params, self._state, self._in, self._out))
+
+    def __getstate__(self) -> dict:
+        """Picklable state (for worker processes): the library and the addresses are this process's."""
+        state = dict(self.__dict__)
+        state['_lib'] = state['_lib'] is not None
+        state.pop('_ptr', None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Load the compiled core again in this process and bind the copied arrays."""
+        self.__dict__.update(state)
+        if self._lib:
+            self._lib = fast_core.load()
+            if self._lib is None:
+                raise RuntimeError('the compiled sensor frame could not be loaded in this process')
+            self._bind()
+        else:
+            self._lib = None
 
     def _pack_parameters(self, gravity, period: float) -> np.ndarray:
         """Parameter array of the compiled frame (layout in :mod:`tvc_sim.fast_core`)."""
