@@ -21,7 +21,18 @@ that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
 time source, timers) per step; ``*_executor_cpu_per_step`` is the CPU time of
 the spinning thread outside the callbacks, ``*_middleware_cpu_per_step`` that
 of the process's other (DDS) threads, each per step over the whole run (the
-start handshake's wait and the shutdown included).
+start handshake's wait and the shutdown included); ``*_gc_pause_max`` the
+longest pass of the cyclic garbage collector in any node process during it.
+
+Real time: the latency and jitter figures are the graph's steady state, the
+arrivals after :data:`REALTIME_WARM_UP` s; the first seconds are printed apart
+(``*_realtime_startup_period_jitter_max``): while the nodes' participants
+discover each other, a plant's publish can block in Fast DDS for a hundred
+milliseconds or more (seen in its stack, ``rclpy.publisher.publish``, no
+garbage collection in the process then), which says nothing of the loop.
+Every run takes a DDS domain reserved against other processes
+(:func:`tvc_testing.fixtures.next_domain_id`), so that two benches or a test
+run side by side never join each other's graph.
 """
 import os
 import sys
@@ -41,12 +52,14 @@ from tvc_bringup.latency_probe_node import LatencyProbe
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 from tvc_runtime import callback_stats
 from tvc_runtime.runner import make_executor
+from tvc_testing.fixtures import next_domain_id
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import hop_floor  # noqa: E402
 
-DOMAIN = 77
-HOP_DOMAIN = 74                 # and the two after it
+DOMAIN = None                   # None: a domain reserved for each run (next_domain_id)
+REALTIME_WARM_UP = 6.0          # wall s of a real-time run before its arrivals count (start-up, discovery)
+REALTIME_SECONDS = 10.0         # wall s measured after it
 # the node of each hop of a lock-step step and the input its answering callback takes
 CRITICAL_PATH = (('plant', 'valves/command'), ('estimator', SOURCE_INPUT['estimator']),
                  ('controller', 'attitude'), ('planner', 'valves/demand'))
@@ -57,9 +70,11 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, lat
 
     ``sample_after``: wall s after which each process's CPU and memory are sampled;
     ``latency_after``: wall s after which the probe's arrivals start afresh (discovery and
-    calibration left out of its latencies).
+    calibration left out of its latencies; the sensor intervals before it are kept as
+    ``probe.warm_up_intervals``).
     """
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    domain = next_domain_id() if DOMAIN is None else DOMAIN
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     if stats_dir is not None:
         env[callback_stats.ENV] = str(stats_dir)
     opts = parse_launch_arguments(args)
@@ -67,8 +82,9 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, lat
              else simulation_graph(opts, share_directory))
     graph = Graph(specs, opts.namespace, env=env, echo=lambda line: None)
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
+    rclpy.init(context=ctx, domain_id=domain)
     probe = LatencyProbe(namespace=opts.namespace, context=ctx)
+    probe.warm_up_intervals = np.empty(0)
     ex = make_executor(context=ctx)
     ex.add_node(probe)
     stop = threading.Event()
@@ -83,6 +99,7 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, lat
             if graph.wait(timeout=0.1) is not None:
                 break
             if latency_after is not None and time.monotonic() - t0 > latency_after:
+                probe.warm_up_intervals = probe.sensor_intervals()
                 probe.sensor_arrival.clear()
                 probe.command_arrival.clear()
                 latency_after = None
@@ -102,11 +119,16 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, lat
     return probe, stats
 
 
-def node_calls(stats_dir) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, tuple[float, float]]]:
-    """``{node base name: {callback label: CPU s per call}}`` and ``{node: (spinning thread, process) CPU s}``."""
+def node_calls(stats_dir, composed: bool) -> tuple[dict[str, dict[str, np.ndarray]],
+                                                 dict[str, tuple[float, float]], np.ndarray]:
+    """``{node base name: {callback label: CPU s per call}}``, ``{node: (spinning thread, process) CPU s}``
+    and the wall duration of every garbage collection of the node processes, s."""
     stats = {node.rsplit('/', 1)[-1]: s for node, s in callback_stats.load(stats_dir).items()}
+    # composed, every node's file holds the one process's collections
+    processes = list(stats.values())[:1] if composed else stats.values()
     return ({node: {label: np.asarray(t) for label, t in s['calls'].items()} for node, s in stats.items()},
-            {node: (s['thread_cpu'], s['process_cpu']) for node, s in stats.items()})
+            {node: (s['thread_cpu'], s['process_cpu']) for node, s in stats.items()},
+            np.asarray([t for s in processes for pauses in s['gc'].values() for t in pauses]))
 
 
 def handler(calls: dict[str, np.ndarray], topic: str) -> np.ndarray:
@@ -121,7 +143,7 @@ def report(prefix, composed, hop_p50):
     with tempfile.TemporaryDirectory() as stats_dir:
         probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed,
                        stats_dir=stats_dir)
-        calls, cpu_totals = node_calls(stats_dir)
+        calls, cpu_totals, gc_pauses = node_calls(stats_dir, composed)
     step = probe.step_time()
     print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
     print(f'{prefix}_lockstep_step_time: {step * 1e3:.3f} ms')
@@ -152,8 +174,11 @@ def report(prefix, composed, hop_p50):
     floor = len(CRITICAL_PATH) * hop_p50 + (total if composed else critical)
     print(f'{prefix}_lockstep_floor: {floor * 1e3:.3f} ms')
     print(f'{prefix}_lockstep_floor_ratio: {step / floor:.2f} x')
+    print(f'{prefix}_gc_collections: {gc_pauses.size} 1')
+    print(f'{prefix}_gc_pause_max: {gc_pauses.max(initial=0.0) * 1e3:.3f} ms')
 
-    probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=14.0, sample_after=4.0, composed=composed)
+    probe, stats = run(['mode:=realtime', 'duration:=0'], wall_limit=REALTIME_WARM_UP + REALTIME_SECONDS,
+                       sample_after=REALTIME_WARM_UP, composed=composed, latency_after=REALTIME_WARM_UP)
     lat = probe.latencies()
     if lat.size:
         print(f'{prefix}_realtime_latency_p50: {np.percentile(lat, 50) * 1e3:.3f} ms')
@@ -162,13 +187,16 @@ def report(prefix, composed, hop_p50):
     if iv.size:
         print(f'{prefix}_realtime_period_jitter_std: {np.std(iv) * 1e3:.3f} ms')
         print(f'{prefix}_realtime_period_jitter_max: {np.max(np.abs(iv - 0.02)) * 1e3:.3f} ms')
+    if probe.warm_up_intervals.size:
+        print(f'{prefix}_realtime_startup_period_jitter_max: '
+              f'{np.max(np.abs(probe.warm_up_intervals - 0.02)) * 1e3:.3f} ms')
     for name, (cpu, rss) in stats.items():
         print(f'{prefix}_node_{name}_cpu: {cpu * 100:.1f} %')
         print(f'{prefix}_node_{name}_rss: {rss / 2**20:.1f} MiB')
 
 
 def main():
-    hop = hop_floor.report(HOP_DOMAIN)
+    hop = hop_floor.report()
     report('graph', composed=False, hop_p50=hop['rclpy_hop'])
     report('graph_composed', composed=True, hop_p50=hop['rclpy_hop_inprocess'])
 

@@ -15,12 +15,14 @@ do (:func:`tvc_runtime.runner.make_executor`: the EventsExecutor unless
   one context on one executor; the probe publishes the next ping from its pong
   callback, so each round trip is two hops the executor serves back to back.
 
-Reliable QoS, depth 10, a private DDS domain, localhost discovery.
+Reliable QoS, depth 10, localhost discovery, each measurement on a DDS domain of its own reserved
+against other processes (:func:`tvc_testing.fixtures.next_domain_id`).
 """
 import os
 import subprocess
 import sys
 import time
+from typing import Callable
 
 import numpy as np
 import rclpy
@@ -29,6 +31,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 from tvc_runtime.runner import make_executor
+from tvc_testing.fixtures import next_domain_id
 
 ROUND_TRIPS = 2000
 WARM_UP = 100
@@ -135,12 +138,16 @@ def within_process(domain: int) -> np.ndarray:
         ctx.try_shutdown()
 
 
-def report(domain: int) -> dict[str, float]:
-    """Print ``rclpy_hop{,_udp,_inprocess}_latency_p50/p99`` (ms); returns each prefix's p50, s."""
+def report(domain: Callable[[], int] = next_domain_id) -> dict[str, float]:
+    """Print ``rclpy_hop{,_udp,_inprocess}_latency_p50/p99`` (ms); returns each prefix's p50, s.
+
+    ``domain()`` gives the DDS domain of each measurement.
+    """
     p50 = {}
-    for prefix, hops in (('rclpy_hop', lambda: between_processes(domain, os.environ.get('FASTDDS_BUILTIN_TRANSPORTS'))),
-                         ('rclpy_hop_udp', lambda: between_processes(domain + 1, 'UDPv4')),
-                         ('rclpy_hop_inprocess', lambda: within_process(domain + 2))):
+    for prefix, hops in (('rclpy_hop', lambda: between_processes(domain(),
+                                                                 os.environ.get('FASTDDS_BUILTIN_TRANSPORTS'))),
+                         ('rclpy_hop_udp', lambda: between_processes(domain(), 'UDPv4')),
+                         ('rclpy_hop_inprocess', lambda: within_process(domain()))):
         hop = hops()
         p50[prefix] = float(np.percentile(hop, 50))
         print(f'{prefix}_latency_p50: {p50[prefix] * 1e3:.3f} ms')
@@ -152,4 +159,4 @@ if __name__ == '__main__':
     if '--echo' in sys.argv:
         echo()
     else:
-        report(78)
+        report()

@@ -10,18 +10,49 @@ Subscriptions created after :func:`instrument` (the recorder's, the live
 server's) are not counted.  The file also holds the CPU time, from
 :func:`instrument` to :func:`write`, of the thread that spins the node
 (callbacks plus the executor) and of the whole process (DDS threads too), so
-that what the executor and the middleware cost beside the callbacks shows.
+that what the executor and the middleware cost beside the callbacks shows, and
+the wall duration of every pass of CPython's cyclic garbage collector in the
+process (``gc.callbacks``), by generation: a pause of the node's thread that no
+callback's CPU time shows apart.
 """
 
 from __future__ import annotations
 
 import functools
+import gc
 import json
 import os
 import time
 from pathlib import Path
 
 ENV = 'TVC_CALLBACK_STATS'
+
+
+class GcPauses:
+    """Wall duration of each cyclic garbage collection of this process from now on, s, by generation."""
+
+    def __init__(self):
+        self.pauses: dict[int, list[float]] = {0: [], 1: [], 2: []}
+        self._start: float | None = None
+        gc.callbacks.append(self._on_gc)
+
+    def _on_gc(self, phase: str, info: dict) -> None:
+        if phase == 'start':
+            self._start = time.perf_counter()
+        elif self._start is not None:
+            self.pauses[info['generation']].append(time.perf_counter() - self._start)
+            self._start = None
+
+
+_gc_pauses: GcPauses | None = None     # one a process (the collector is), made by the first instrument()
+
+
+def gc_pauses() -> GcPauses:
+    """The process's :class:`GcPauses`, started on the first call."""
+    global _gc_pauses
+    if _gc_pauses is None:
+        _gc_pauses = GcPauses()
+    return _gc_pauses
 
 
 class CallbackStats:
@@ -31,6 +62,7 @@ class CallbackStats:
         self.node = node.get_fully_qualified_name()
         self.calls: dict[str, list[float]] = {}
         self._start = (time.thread_time(), time.process_time())   # the thread that will spin the node
+        self.gc = gc_pauses()
         for sub in node.subscriptions:
             sub.callback = self._timed(f'sub {sub.topic_name}', sub.callback)
         for k, timer in enumerate(node.timers):
@@ -50,14 +82,16 @@ class CallbackStats:
         return timed
 
     def write(self, directory: str | os.PathLike) -> Path:
-        """Write ``{"node", "calls": {label: [s, ...]}, "thread_cpu", "process_cpu"}`` (s); returns the file.
+        """Write ``{"node", "calls": {label: [s, ...]}, "thread_cpu", "process_cpu", "gc": {generation: [s, ...]}}``
+        (s; ``gc``: the whole process's collections); returns the file.
 
         Called from the thread that spun the node.
         """
         path = Path(directory) / f'{self.node.strip("/").replace("/", ".")}-{os.getpid()}.json'
         path.write_text(json.dumps({'node': self.node, 'calls': self.calls,
                                     'thread_cpu': time.thread_time() - self._start[0],
-                                    'process_cpu': time.process_time() - self._start[1]}))
+                                    'process_cpu': time.process_time() - self._start[1],
+                                    'gc': self.gc.pauses}))
         return path
 
 
@@ -73,7 +107,8 @@ def finish(stats: CallbackStats | None) -> None:
 
 
 def load(directory: str | os.PathLike) -> dict[str, dict]:
-    """Every node's file in ``directory``: ``{node: {"calls": {label: [s, ...]}, "thread_cpu", "process_cpu"}}``."""
+    """Every node's file in ``directory``: ``{node: {"calls": {label: [s, ...]}, "thread_cpu", "process_cpu",
+    "gc": {generation: [s, ...]}}}`` (generations as the strings JSON keeps)."""
     out: dict[str, dict] = {}
     for path in sorted(Path(directory).glob('*.json')):
         data = json.loads(path.read_text())
