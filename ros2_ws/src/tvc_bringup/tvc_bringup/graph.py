@@ -26,6 +26,7 @@ from tvc_estimation.estimator_params import ENCODERS_SPEC, ESTIMATOR_SPEC
 from tvc_model.kinematics import DEFAULT_JOINT
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import DEFAULT_LOAD, load_platform
+from tvc_runtime.priority import NICE_ENV
 from tvc_sim.plant_params import plant_spec
 from tvc_viz.specs import LIVE, MARKERS, MARKERS_TOPIC
 
@@ -48,6 +49,9 @@ AUTH_CHOICES = ('hardware', 'on', 'off')
 DEFAULT_KEY_DIR = '~/.config/tvc/keys'
 #: The nodes that sign or verify (given ``auth.key_dir`` when auth is on).
 AUTH_NODES = ('estimator', 'encoders', 'controller', 'planner', 'plant', 'daq_bridge')
+#: Niceness of the processes off the control loop (rig markers, live server; :mod:`tvc_runtime.priority`):
+#: on two cores they yield to the loop's five nodes, and still keep up (their inputs queue, none is lost).
+OFF_LOOP_NICE = 10
 
 
 @dataclass
@@ -63,6 +67,11 @@ class NodeSpec:
     arguments: list[str] = field(default_factory=list)
     required: bool = False   # the graph ends when a required node exits
     environment: dict[str, str | None] = field(default_factory=dict)   # for this process (None: unset)
+    nice: int = 0            # CPU niceness of the process (tvc_runtime.runner's NICE_ENV); 0: the default
+
+    def process_environment(self) -> dict[str, str | None]:
+        """:attr:`environment` plus the niceness, as the process is started with (None: unset)."""
+        return {**self.environment, **({NICE_ENV: str(self.nice)} if self.nice else {})}
 
     def enclave(self, namespace: str) -> str:
         """The node's SROS2 enclave, ``/<namespace>/<name>`` (security/policy.xml; ignored without security)."""
@@ -274,9 +283,9 @@ def view_nodes(opts: GraphOptions, source: str) -> list[NodeSpec]:
     nodes = [NodeSpec('tvc_viz', 'markers', 'rig_markers',
                       {**sim_time, 'joint': opts.joint, 'load': opts.load, 'source': source,
                        # in lock-step each set is drawn with its own setpoint: bags independent of scheduling
-                       **({'await_setpoint': True} if opts.mode == 'lockstep' else {})})]
+                       **({'await_setpoint': True} if opts.mode == 'lockstep' else {})}, nice=OFF_LOOP_NICE)]
     if opts.live:
-        nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time)))
+        nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time), nice=OFF_LOOP_NICE))
     return nodes
 
 

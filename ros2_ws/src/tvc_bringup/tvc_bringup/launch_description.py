@@ -60,7 +60,9 @@ def generate(kind: str):
                         namespace=opts.namespace, output='screen',
                         parameters=[*spec.param_files, spec.parameters],
                         remappings=spec.remappings, arguments=spec.arguments,
-                        ros_arguments=['--enclave', spec.enclave(opts.namespace)])
+                        ros_arguments=['--enclave', spec.enclave(opts.namespace)],
+                        # (the unset ones are unset for the whole launch above)
+                        additional_env={k: v for k, v in spec.process_environment().items() if v is not None})
             actions.append(node)
             if spec.required:
                 actions.append(RegisterEventHandler(OnProcessExit(

@@ -115,7 +115,7 @@ class Graph:
         for spec in self.nodes:
             if only is not None and spec.name not in only:
                 continue
-            env = {**self.env, **spec.environment}
+            env = {**self.env, **spec.process_environment()}
             proc = subprocess.Popen(self.command(spec), env={k: v for k, v in env.items() if v is not None},
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                                     start_new_session=True)
@@ -201,9 +201,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         graph = Graph(nodes, opts.namespace)
         if args.print:
             for spec in nodes:
-                unset = [f'-u {k}' for k, v in spec.environment.items() if v is None]   # env(1): options first
-                assign = [f'{k}={shlex.quote(v)}' for k, v in spec.environment.items() if v is not None]
-                print(' '.join((['env', *unset, *assign] if spec.environment else []) + graph.command(spec)))
+                environment = spec.process_environment()
+                unset = [f'-u {k}' for k, v in environment.items() if v is None]   # env(1): options first
+                assign = [f'{k}={shlex.quote(v)}' for k, v in environment.items() if v is not None]
+                print(' '.join((['env', *unset, *assign] if environment else []) + graph.command(spec)))
             return 0
     except (ValueError, LookupError) as exc:
         print(f'graph: error: {exc}', file=sys.stderr)

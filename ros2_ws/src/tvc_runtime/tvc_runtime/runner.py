@@ -29,6 +29,11 @@ shutdown path:
 * A node can end its own run (a lock-step plant that reached its duration, a
   player at the end of its bag, a lifecycle node taken through ``shutdown``):
   ``done(node)`` returning true stops the loop as a signal does.
+* The environment variable :data:`tvc_runtime.priority.NICE_ENV` (an integer 0
+  to 19) lowers the process's CPU priority by that much before rclpy starts,
+  so that the DDS threads inherit it too (:mod:`tvc_runtime.priority`: the
+  graph gives it to the nodes off the control loop).  An invalid value ends
+  the process with status 2, as invalid parameters do.
 """
 
 from __future__ import annotations
@@ -46,7 +51,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from . import callback_stats
+from . import callback_stats, priority
 
 INVALID_PARAMETERS = 2     # exit status, the same as the other TVC commands give for bad input
 POLL = 0.05                # s between two looks at the stop flag (and at ``done``)
@@ -158,9 +163,12 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
     """
     try:
         kind = executor_kind(executor)
+        nice = priority.niceness()
     except ValueError as exc:
         print(f'{name}: {exc}', file=sys.stderr, flush=True)
         return INVALID_PARAMETERS
+    if nice:
+        priority.lower(nice)      # before rclpy.init: the middleware's threads are created with it
     stop = StopRequest().install()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
