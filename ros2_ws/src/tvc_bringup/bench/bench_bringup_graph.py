@@ -14,15 +14,21 @@ estimator -> controller -> planner -> plant (the trajectory publishes each
 setpoint a period ahead, the rig markers are off the loop).  As processes, the
 compute on it is the callback of each of those nodes that answers its input
 (``*_lockstep_critical_compute``, the sum of their CPU p50); composed, one
-thread runs every callback of every node, so it is all of them
-(``*_lockstep_all_compute``, CPU per step).  The floor is ``4 x hop p50`` plus
+thread runs every callback of every node in it, so it is all of them
+(``*_lockstep_all_compute``, CPU per step; the rig markers, off the loop, run
+in a process of their own as they do in the processes graph).  The floor is ``4 x hop p50`` plus
 that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
 ``*_<node>_wakes_per_step`` counts every callback of the node (its /clock
 time source, timers) per step; ``*_executor_cpu_per_step`` is the CPU time of
 the spinning thread outside the callbacks, ``*_middleware_cpu_per_step`` that
 of the process's other (DDS) threads, each per step over the whole run (the
-start handshake's wait and the shutdown included); ``*_gc_pause_max`` the
-longest pass of the cyclic garbage collector in any node process during it.
+start handshake's wait and the shutdown included); ``*_lockstep_cpu_per_step``
+the CPU of every node process per step, and ``*_lockstep_cores_floor`` that
+spread over the machine's cores (no step can be shorter, whatever the
+hops); ``*_lockstep_waits_per_step`` and ``*_lockstep_preemptions_per_step``
+the node processes' voluntary and involuntary context switches per step;
+``*_gc_pause_max`` the longest pass of the cyclic garbage collector in any node
+process during it.
 
 Real time: the latency and jitter figures are the graph's steady state, the
 arrivals after :data:`REALTIME_WARM_UP` s; the first seconds are printed apart
@@ -119,16 +125,17 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, lat
     return probe, stats
 
 
-def node_calls(stats_dir, composed: bool) -> tuple[dict[str, dict[str, np.ndarray]],
-                                                 dict[str, tuple[float, float]], np.ndarray]:
-    """``{node base name: {callback label: CPU s per call}}``, ``{node: (spinning thread, process) CPU s}``
-    and the wall duration of every garbage collection of the node processes, s."""
+def node_calls(stats_dir) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, tuple[float, float]],
+                                   dict[str, int], dict[int, dict]]:
+    """``{node base name: {callback label: CPU s per call}}``, ``{node: (spinning thread, process) CPU s}``,
+    ``{node: process id}`` and ``{process id: {"cpu": s, "gc": [pause s, ...], "switches": [voluntary,
+    involuntary]}}`` (one entry a process, several nodes of the composed one sharing it)."""
     stats = {node.rsplit('/', 1)[-1]: s for node, s in callback_stats.load(stats_dir).items()}
-    # composed, every node's file holds the one process's collections
-    processes = list(stats.values())[:1] if composed else stats.values()
+    processes = {s['pid']: {'cpu': s['process_cpu'], 'gc': [t for p in s['gc'].values() for t in p],
+                            'switches': s['switches']} for s in stats.values()}
     return ({node: {label: np.asarray(t) for label, t in s['calls'].items()} for node, s in stats.items()},
             {node: (s['thread_cpu'], s['process_cpu']) for node, s in stats.items()},
-            np.asarray([t for s in processes for pauses in s['gc'].values() for t in pauses]))
+            {node: s['pid'] for node, s in stats.items()}, processes)
 
 
 def handler(calls: dict[str, np.ndarray], topic: str) -> np.ndarray:
@@ -143,7 +150,7 @@ def report(prefix, composed, hop_p50):
     with tempfile.TemporaryDirectory() as stats_dir:
         probe, _ = run(['mode:=lockstep', f'duration:={duration}'], wall_limit=120.0, composed=composed,
                        stats_dir=stats_dir)
-        calls, cpu_totals, gc_pauses = node_calls(stats_dir, composed)
+        calls, cpu_totals, pids, processes = node_calls(stats_dir)
     step = probe.step_time()
     print(f'{prefix}_lockstep_rtf: {probe.real_time_factor():.1f} x')
     print(f'{prefix}_lockstep_step_time: {step * 1e3:.3f} ms')
@@ -151,19 +158,20 @@ def report(prefix, composed, hop_p50):
     compute = [handler(calls.get(node, {}), topic) for node, topic in CRITICAL_PATH]
     if not steps or not all(t.size for t in compute):
         raise SystemExit(f'{prefix}: no callback stats of the critical path: {sorted(calls)}')
-    total = 0.0
+    total = 0.0        # every callback's CPU (composed: of the plant's process)
     for node in sorted(calls):
         n = sum(t.size for t in calls[node].values())
         cpu = sum(t.sum() for t in calls[node].values()) / steps
-        total += cpu
+        shared = composed and pids[node] == pids['plant']
+        total += cpu if shared or not composed else 0.0
         print(f'{prefix}_{node}_wakes_per_step: {n / steps:.2f} 1')
         print(f'{prefix}_{node}_callback_cpu_per_step: {cpu * 1e3:.3f} ms')
-        if not composed:     # one node a process: what its executor and DDS threads add to the callbacks
+        if not shared:     # one node a process: what its executor and DDS threads add to the callbacks
             thread, process = cpu_totals[node]
             print(f'{prefix}_{node}_executor_cpu_per_step: {(thread / steps - cpu) * 1e3:.3f} ms')
             print(f'{prefix}_{node}_middleware_cpu_per_step: {(process - thread) / steps * 1e3:.3f} ms')
     if composed:
-        thread, process = next(iter(cpu_totals.values()))
+        thread, process = cpu_totals['plant']
         print(f'{prefix}_executor_cpu_per_step: {(thread / steps - total) * 1e3:.3f} ms')
         print(f'{prefix}_middleware_cpu_per_step: {(process - thread) / steps * 1e3:.3f} ms')
     for (node, _), t in zip(CRITICAL_PATH, compute):
@@ -174,6 +182,13 @@ def report(prefix, composed, hop_p50):
     floor = len(CRITICAL_PATH) * hop_p50 + (total if composed else critical)
     print(f'{prefix}_lockstep_floor: {floor * 1e3:.3f} ms')
     print(f'{prefix}_lockstep_floor_ratio: {step / floor:.2f} x')
+    # what the cores allow: every node process's CPU per step spread over all of them
+    cpu = sum(p['cpu'] for p in processes.values()) / steps
+    print(f'{prefix}_lockstep_cpu_per_step: {cpu * 1e3:.3f} ms')
+    print(f'{prefix}_lockstep_cores_floor: {cpu / os.cpu_count() * 1e3:.3f} ms')
+    print(f'{prefix}_lockstep_waits_per_step: {sum(p["switches"][0] for p in processes.values()) / steps:.1f} 1')
+    print(f'{prefix}_lockstep_preemptions_per_step: {sum(p["switches"][1] for p in processes.values()) / steps:.2f} 1')
+    gc_pauses = np.asarray([t for p in processes.values() for t in p['gc']])
     print(f'{prefix}_gc_collections: {gc_pauses.size} 1')
     print(f'{prefix}_gc_pause_max: {gc_pauses.max(initial=0.0) * 1e3:.3f} ms')
 

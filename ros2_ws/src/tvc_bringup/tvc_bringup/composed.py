@@ -14,8 +14,13 @@ cannot be killed and restarted alone.
 
 The recorder (``record:=true``) stays a process of its own, as ``ros2 bag
 record`` would, on the standard executor (the EventsExecutor fails taking a raw
-message with its message info, which the recorder stamps its bag with).  The
-run ends when the lock-step plant reaches its duration (exit 0) or on
+message with its message info, which the recorder stamps its bag with).  So do
+the nodes off the control loop, the rig markers and the live server, at the
+graph's lower priority (:data:`tvc_bringup.graph.OFF_LOOP_NICE`): in the one
+thread of this process each marker callback (about a millisecond) would run
+between the loop's callbacks as they come, delaying the loop by as much, where
+as a process of its own the kernel runs it on the other core or after the loop.
+The run ends when the lock-step plant reaches its duration (exit 0) or on
 SIGINT/SIGTERM; the recorder is then stopped and its bag finalised.
 """
 
@@ -47,11 +52,10 @@ NODE_CLASSES = {
     ('tvc_control', 'trajectory'): 'tvc_control.trajectory_node:TrajectoryNode',
     ('tvc_control', 'controller'): 'tvc_control.controller_node:ControllerNode',
     ('tvc_control', 'planner'): 'tvc_control.planner_node:PlannerNode',
-    ('tvc_viz', 'markers'): 'tvc_viz.markers_node:RigMarkersNode',
 }
 # run as processes of their own (see the module docstring; the live server's WebSocket threads stay
-# out of the control loop's process)
-SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'live')}
+# out of the control loop's process too)
+SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'markers'), ('tvc_viz', 'live')}
 DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
 
 
@@ -93,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return INVALID_PARAMETERS
 
     stop = StopRequest().install()      # a second SIGINT during the shutdown changes nothing
-    separate.start()      # first: the plant's start handshake waits for the recorder
+    separate.start()      # first: the plant's start handshake waits for the recorder and the markers
     context = Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []

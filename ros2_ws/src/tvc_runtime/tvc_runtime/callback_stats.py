@@ -13,7 +13,9 @@ server's) are not counted.  The file also holds the CPU time, from
 that what the executor and the middleware cost beside the callbacks shows, and
 the wall duration of every pass of CPython's cyclic garbage collector in the
 process (``gc.callbacks``), by generation: a pause of the node's thread that no
-callback's CPU time shows apart.
+callback's CPU time shows apart; and the process's context switches
+(``getrusage``): the voluntary ones are its waits for input, the involuntary
+ones the kernel taking the CPU from it for another process.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import functools
 import gc
 import json
 import os
+import resource
 import time
 from pathlib import Path
 
@@ -62,6 +65,7 @@ class CallbackStats:
         self.node = node.get_fully_qualified_name()
         self.calls: dict[str, list[float]] = {}
         self._start = (time.thread_time(), time.process_time())   # the thread that will spin the node
+        self._switches = _switches()
         self.gc = gc_pauses()
         for sub in node.subscriptions:
             sub.callback = self._timed(f'sub {sub.topic_name}', sub.callback)
@@ -82,17 +86,25 @@ class CallbackStats:
         return timed
 
     def write(self, directory: str | os.PathLike) -> Path:
-        """Write ``{"node", "calls": {label: [s, ...]}, "thread_cpu", "process_cpu", "gc": {generation: [s, ...]}}``
-        (s; ``gc``: the whole process's collections); returns the file.
+        """Write ``{"node", "pid", "calls": {label: [s, ...]}, "thread_cpu", "process_cpu",
+        "gc": {generation: [s, ...]}, "switches": [voluntary, involuntary]}`` (s; ``gc`` and ``switches``:
+        the whole process's); returns the file.
 
         Called from the thread that spun the node.
         """
         path = Path(directory) / f'{self.node.strip("/").replace("/", ".")}-{os.getpid()}.json'
-        path.write_text(json.dumps({'node': self.node, 'calls': self.calls,
+        path.write_text(json.dumps({'node': self.node, 'pid': os.getpid(), 'calls': self.calls,
                                     'thread_cpu': time.thread_time() - self._start[0],
                                     'process_cpu': time.process_time() - self._start[1],
-                                    'gc': self.gc.pauses}))
+                                    'gc': self.gc.pauses,
+                                    'switches': [b - a for a, b in zip(self._switches, _switches())]}))
         return path
+
+
+def _switches() -> tuple[int, int]:
+    """The process's (voluntary, involuntary) context switches so far."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_nvcsw, usage.ru_nivcsw
 
 
 def instrument(node) -> CallbackStats | None:
@@ -107,8 +119,8 @@ def finish(stats: CallbackStats | None) -> None:
 
 
 def load(directory: str | os.PathLike) -> dict[str, dict]:
-    """Every node's file in ``directory``: ``{node: {"calls": {label: [s, ...]}, "thread_cpu", "process_cpu",
-    "gc": {generation: [s, ...]}}}`` (generations as the strings JSON keeps)."""
+    """Every node's file in ``directory``: ``{node: {"pid", "calls": {label: [s, ...]}, "thread_cpu",
+    "process_cpu", "gc": {generation: [s, ...]}, "switches"}}`` (generations as the strings JSON keeps)."""
     out: dict[str, dict] = {}
     for path in sorted(Path(directory).glob('*.json')):
         data = json.loads(path.read_text())
