@@ -2,8 +2,9 @@
 
 import pytest
 
-from tvc_bringup.graph import GraphOptions, NodeSpec, hardware_graph, simulation_graph
+from tvc_bringup.graph import OFF_LOOP_NICE, GraphOptions, NodeSpec, hardware_graph, simulation_graph
 from tvc_bringup.launcher import parse_launch_arguments
+from tvc_runtime.priority import NICE_ENV
 
 
 def fake_share(package):
@@ -28,6 +29,19 @@ def test_realtime_graph_uses_wall_time():
     nodes = simulation_graph(parse_launch_arguments(['mode:=realtime', 'duration:=0']), fake_share)
     assert not any(n.parameters.get('use_sim_time') for n in nodes)
     assert not any(n.required for n in nodes)
+
+
+@pytest.mark.parametrize('build', [simulation_graph, hardware_graph])
+def test_only_the_nodes_off_the_loop_run_at_a_lower_priority(build):
+    nodes = by_name(build(parse_launch_arguments(['live:=true', 'mode:=realtime'] if build is simulation_graph
+                                                 else ['live:=true']), fake_share))
+    off_loop = {'rig_markers', 'live_server'}
+    assert off_loop < set(nodes) and 0 < OFF_LOOP_NICE <= 19
+    for name, spec in nodes.items():
+        assert spec.nice == (OFF_LOOP_NICE if name in off_loop else 0)
+        assert spec.process_environment().get(NICE_ENV) == (str(OFF_LOOP_NICE) if name in off_loop else None)
+        # the discovery settings stay beside it
+        assert spec.environment.items() <= spec.process_environment().items()
 
 
 def test_hardware_graph_swaps_plant_for_bridge():

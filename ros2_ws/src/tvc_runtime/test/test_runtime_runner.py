@@ -1,9 +1,11 @@
 """The shared node main(): exit status 2 on invalid parameters, 0 on SIGINT/SIGTERM, in a process of its own."""
 
+import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -107,6 +109,32 @@ def test_an_unknown_executor_exits_2_with_the_reason(ros_domain, processes):
     env = dict(ros_env(ros_domain), TVC_EXECUTOR='threads')
     proc = processes.run([sys.executable, '-c', NODE], env=env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "probe: unknown executor 'threads'" in proc.stderr, proc.stderr
+
+
+def _thread_niceness(pid: int) -> set[int]:
+    """The niceness of every thread of process ``pid`` (proc(5): field 19 of each task's stat)."""
+    nice = set()
+    for stat in Path(f'/proc/{pid}/task').glob('*/stat'):
+        nice.add(int(stat.read_text().rsplit(')', 1)[1].split()[16]))
+    return nice
+
+
+def test_tvc_nice_lowers_every_thread_of_the_node(ros_domain, processes):
+    # applied before rclpy starts: the middleware's threads have it too
+    proc = processes.popen([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_NICE='7'),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == 'spinning'
+    threads = len(list(Path(f'/proc/{proc.pid}/task').iterdir()))
+    assert threads > 1 and _thread_niceness(proc.pid) == {min(os.nice(0) + 7, 19)}
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+
+
+def test_an_invalid_niceness_exits_2_with_the_reason(ros_domain, processes):
+    proc = processes.run([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_NICE='-5'),
+                         capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "probe: TVC_NICE='-5': expected an integer 0 to 19" in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize('kind', ['events', 'single'])
