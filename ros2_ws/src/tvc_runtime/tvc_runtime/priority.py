@@ -12,6 +12,7 @@ applies it.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Mapping
 
 NICE_ENV = 'TVC_NICE'     # niceness the process takes before rclpy starts (unset or 0: unchanged)
@@ -38,7 +39,17 @@ def niceness(environ: Mapping[str, str] = os.environ) -> int:
     return value
 
 
-def lower(by: int) -> int:
-    """Add ``by`` (>= 0) to this process's niceness (the threads it starts from now on inherit it);
-    returns the new niceness."""
-    return os.nice(by)
+def lower(by: int) -> None:
+    """Add ``by`` (>= 0) to the niceness of every thread of this process, capped at :data:`NICE_MAX`.
+
+    Linux keeps a niceness per thread (``os.nice`` changes the caller's only), and
+    imports start threads before a node runs; threads started later inherit the
+    niceness of the thread that starts them.
+    """
+    tasks = Path('/proc/self/task')
+    for tid in (int(t.name) for t in tasks.iterdir()) if tasks.is_dir() else [0]:
+        try:
+            now = os.getpriority(os.PRIO_PROCESS, tid)
+            os.setpriority(os.PRIO_PROCESS, tid, min(now + by, NICE_MAX))
+        except ProcessLookupError:      # a thread that ended meanwhile
+            pass
