@@ -31,15 +31,18 @@ def test_realtime_graph_uses_wall_time():
     assert not any(n.required for n in nodes)
 
 
-@pytest.mark.parametrize('build', [simulation_graph, hardware_graph])
-def test_only_the_nodes_off_the_loop_run_at_a_lower_priority(build):
-    nodes = by_name(build(parse_launch_arguments(['live:=true', 'mode:=realtime'] if build is simulation_graph
-                                                 else ['live:=true']), fake_share))
+@pytest.mark.parametrize('build, args, nice', [(simulation_graph, ['mode:=realtime'], OFF_LOOP_NICE),
+                                               (hardware_graph, [], OFF_LOOP_NICE),
+                                               # lock-step: the markers must keep up with a loop at full speed
+                                               (simulation_graph, ['mode:=lockstep'], 0)])
+def test_only_the_nodes_off_the_loop_run_at_a_lower_priority_in_real_time(build, args, nice):
+    nodes = by_name(build(parse_launch_arguments(['live:=true', *args]), fake_share))
     off_loop = {'rig_markers', 'live_server'}
     assert off_loop < set(nodes) and 0 < OFF_LOOP_NICE <= 19
     for name, spec in nodes.items():
-        assert spec.nice == (OFF_LOOP_NICE if name in off_loop else 0)
-        assert spec.process_environment().get(NICE_ENV) == (str(OFF_LOOP_NICE) if name in off_loop else None)
+        expected = nice if name in off_loop else 0
+        assert spec.nice == expected
+        assert spec.process_environment().get(NICE_ENV) == (str(expected) if expected else None)
         # the discovery settings stay beside it
         assert spec.environment.items() <= spec.process_environment().items()
 

@@ -46,9 +46,10 @@ def test_launcher_options_in_any_order(capsys):
     assert launcher.main(['sim', 'joint:=homokinetic', '--print', 'controller.p.kp:=150000']) == 0
     assert capsys.readouterr().out == first
     assert 'p.kp:=150000.0' in first and 'joint:=homokinetic' in first
-    # the process's environment is part of its command line: the rig markers' lower priority
-    markers = [line for line in first.splitlines() if '__node:=rig_markers' in line]
-    assert len(markers) == 1 and markers[0].startswith('env TVC_NICE=10 '), first
+    # the process's environment is part of its command line: the rig markers' lower priority in real time
+    assert launcher.main(['sim', '--print', 'mode:=realtime']) == 0
+    markers = [line for line in capsys.readouterr().out.splitlines() if '__node:=rig_markers' in line]
+    assert len(markers) == 1 and markers[0].startswith('env TVC_NICE=10 '), markers
     assert launcher.main(['hardware', 'fluid:=compressible', '--print']) == 2
     assert "unknown launch argument 'fluid' of the hardware graph" in capsys.readouterr().err
 

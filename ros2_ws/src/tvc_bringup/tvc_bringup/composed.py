@@ -15,11 +15,11 @@ cannot be killed and restarted alone.
 The recorder (``record:=true``) stays a process of its own, as ``ros2 bag
 record`` would, on the standard executor (the EventsExecutor fails taking a raw
 message with its message info, which the recorder stamps its bag with).  So do
-the nodes off the control loop, the rig markers and the live server, at the
-graph's lower priority (:data:`tvc_bringup.graph.OFF_LOOP_NICE`): in the one
-thread of this process each marker callback (about a millisecond) would run
-between the loop's callbacks as they come, delaying the loop by as much, where
-as a process of its own the kernel runs it on the other core or after the loop.
+the nodes off the control loop, the rig markers and the live server (in real
+time at the graph's lower priority, :data:`tvc_bringup.graph.OFF_LOOP_NICE`):
+in the one thread of this process each marker callback (about a millisecond)
+would run between the loop's callbacks as they come, delaying the loop by as
+much, where as a process of its own the kernel runs it on the other core.
 The run ends when the lock-step plant reaches its duration (exit 0) or on
 SIGINT/SIGTERM; the recorder is then stopped and its bag finalised.
 """

@@ -49,8 +49,9 @@ AUTH_CHOICES = ('hardware', 'on', 'off')
 DEFAULT_KEY_DIR = '~/.config/tvc/keys'
 #: The nodes that sign or verify (given ``auth.key_dir`` when auth is on).
 AUTH_NODES = ('estimator', 'encoders', 'controller', 'planner', 'plant', 'daq_bridge')
-#: Niceness of the processes off the control loop (rig markers, live server; :mod:`tvc_runtime.priority`):
-#: on two cores they yield to the loop's five nodes, and still keep up (their inputs queue, none is lost).
+#: Niceness of the processes off the control loop (rig markers, live server; :mod:`tvc_runtime.priority`) in
+#: real time: on two cores they yield to the loop's five nodes, and at 50 Hz still keep up.  Not in lock-step,
+#: where the loop runs as fast as the cores allow: there the markers would fall behind and lose sets.
 OFF_LOOP_NICE = 10
 
 
@@ -280,12 +281,13 @@ def recorded_topics(opts: GraphOptions) -> list[str]:
 def view_nodes(opts: GraphOptions, source: str) -> list[NodeSpec]:
     """The rig markers (drawn from ``source``: ``ground_truth`` or ``attitude``) and, when ``live``, the live server."""
     sim_time = {'use_sim_time': opts.mode == 'lockstep'}
+    nice = OFF_LOOP_NICE if opts.mode == 'realtime' else 0
     nodes = [NodeSpec('tvc_viz', 'markers', 'rig_markers',
                       {**sim_time, 'joint': opts.joint, 'load': opts.load, 'source': source,
                        # in lock-step each set is drawn with its own setpoint: bags independent of scheduling
-                       **({'await_setpoint': True} if opts.mode == 'lockstep' else {})}, nice=OFF_LOOP_NICE)]
+                       **({'await_setpoint': True} if opts.mode == 'lockstep' else {})}, nice=nice)]
     if opts.live:
-        nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time), nice=OFF_LOOP_NICE))
+        nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time), nice=nice))
     return nodes
 
 
