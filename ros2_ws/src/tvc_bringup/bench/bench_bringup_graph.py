@@ -15,8 +15,7 @@ setpoint a period ahead, the rig markers are off the loop).  As processes, the
 compute on it is the callback of each of those nodes that answers its input
 (``*_lockstep_critical_compute``, the sum of their CPU p50); composed, one
 thread runs every callback of every node in it, so it is all of them
-(``*_lockstep_all_compute``, CPU per step; the rig markers, off the loop, run
-in a process of their own as they do in the processes graph).  The floor is ``4 x hop p50`` plus
+(``*_lockstep_all_compute``, CPU per step).  The floor is ``4 x hop p50`` plus
 that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
 ``*_<node>_wakes_per_step`` counts every callback of the node (its /clock
 time source, timers) per step; ``*_executor_cpu_per_step`` is the CPU time of

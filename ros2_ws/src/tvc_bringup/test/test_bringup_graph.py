@@ -198,3 +198,5 @@ def test_composed_runner_rejects_bad_arguments_and_uncomposable_nodes(capsys):
         for spec in simulation_graph(parse_launch_arguments(args), fake_share):
             if (spec.package, spec.executable) not in composed.SEPARATE:
                 assert composed.node_class(spec).__name__.endswith('Node')
+    # in real time the rig markers run apart (their callbacks off the loop's thread), in lock-step in turn with it
+    assert composed.separate('realtime') - composed.separate('lockstep') == {('tvc_viz', 'markers')}

@@ -14,12 +14,15 @@ cannot be killed and restarted alone.
 
 The recorder (``record:=true``) stays a process of its own, as ``ros2 bag
 record`` would, on the standard executor (the EventsExecutor fails taking a raw
-message with its message info, which the recorder stamps its bag with).  So do
-the nodes off the control loop, the rig markers and the live server (in real
-time at the graph's lower priority, :data:`tvc_bringup.graph.OFF_LOOP_NICE`):
-in the one thread of this process each marker callback (about a millisecond)
-would run between the loop's callbacks as they come, delaying the loop by as
-much, where as a process of its own the kernel runs it on the other core.
+message with its message info, which the recorder stamps its bag with), and so
+does the live server.  In real time the rig markers do too, at the graph's lower
+priority (:data:`tvc_bringup.graph.OFF_LOOP_NICE`): in the one thread of this
+process each marker callback (about a millisecond) would run between the loop's
+callbacks as they come, delaying the loop by as much, where as a process of its
+own the kernel runs it on the other core.  In lock-step they stay here: this
+thread serves them in turn with the loop, so they draw every set before the
+run ends, which a process of their own, behind a loop at full speed on a loaded
+machine, did not (half a set a step).
 The run ends when the lock-step plant reaches its duration (exit 0) or on
 SIGINT/SIGTERM; the recorder is then stopped and its bag finalised.
 """
@@ -52,10 +55,17 @@ NODE_CLASSES = {
     ('tvc_control', 'trajectory'): 'tvc_control.trajectory_node:TrajectoryNode',
     ('tvc_control', 'controller'): 'tvc_control.controller_node:ControllerNode',
     ('tvc_control', 'planner'): 'tvc_control.planner_node:PlannerNode',
+    ('tvc_viz', 'markers'): 'tvc_viz.markers_node:RigMarkersNode',
 }
 # run as processes of their own (see the module docstring; the live server's WebSocket threads stay
-# out of the control loop's process too)
-SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'markers'), ('tvc_viz', 'live')}
+# out of the control loop's process)
+SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'live')}
+SEPARATE_IN_REAL_TIME = SEPARATE | {('tvc_viz', 'markers')}
+
+
+def separate(mode: str) -> set[tuple[str, str]]:
+    """The (package, executable) pairs that run as processes of their own in plant mode ``mode``."""
+    return SEPARATE_IN_REAL_TIME if mode == 'realtime' else SEPARATE
 DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
 
 
@@ -88,8 +98,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor_class = EXECUTORS[executor_kind(args.executor)]
         opts = parse_launch_arguments(args.arguments, 'sim')
         specs = simulation_graph(opts, share_directory)
-        separate = Graph([s for s in specs if (s.package, s.executable) in SEPARATE], opts.namespace)
-        specs = [s for s in specs if (s.package, s.executable) not in SEPARATE]
+        apart = separate(opts.mode)
+        others = Graph([s for s in specs if (s.package, s.executable) in apart], opts.namespace)
+        specs = [s for s in specs if (s.package, s.executable) not in apart]
         for spec in specs:
             node_class(spec)
     except (ValueError, LookupError) as exc:
@@ -97,7 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return INVALID_PARAMETERS
 
     stop = StopRequest().install()      # a second SIGINT during the shutdown changes nothing
-    separate.start()      # first: the plant's start handshake waits for the recorder and the markers
+    others.start()      # first: the plant's start handshake waits for the recorder (and the markers)
     context = Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
@@ -109,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for node in nodes:
             node.destroy_node()
         context.try_shutdown()
-        separate.shutdown()
+        others.shutdown()
         return INVALID_PARAMETERS
     plant = next(n for n, s in zip(nodes, specs) if s.executable == 'plant')
     stats = [callback_stats.instrument(node) for node in nodes]
@@ -130,7 +141,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             node.destroy_node()
         executor.shutdown()
         context.try_shutdown()
-        separate.shutdown()
+        others.shutdown()
         stop.ignore_further()
         for s in stats:
             callback_stats.finish(s)
