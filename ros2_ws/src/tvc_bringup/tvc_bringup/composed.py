@@ -22,8 +22,7 @@ callbacks as they come, delaying the loop by as much, where as a process of its
 own the kernel runs it on the other core.  In lock-step they stay here: this
 thread serves them in turn with the loop, so they draw every set before the
 run ends, which a process of their own, behind a loop at full speed on a loaded
-machine, did not (half a set a step).
-The run ends when the lock-step plant reaches its duration (exit 0) or on
+machine, did not (half a set a step).  The run ends when the lock-step plant reaches its duration (exit 0) or on
 SIGINT/SIGTERM; the recorder is then stopped and its bag finalised.
 """
 
@@ -61,12 +60,12 @@ NODE_CLASSES = {
 # out of the control loop's process)
 SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'live')}
 SEPARATE_IN_REAL_TIME = SEPARATE | {('tvc_viz', 'markers')}
+DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
 
 
 def separate(mode: str) -> set[tuple[str, str]]:
     """The (package, executable) pairs that run as processes of their own in plant mode ``mode``."""
     return SEPARATE_IN_REAL_TIME if mode == 'realtime' else SEPARATE
-DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
 
 
 def node_class(spec: NodeSpec) -> type:

@@ -68,7 +68,7 @@ class NodeSpec:
     arguments: list[str] = field(default_factory=list)
     required: bool = False   # the graph ends when a required node exits
     environment: dict[str, str | None] = field(default_factory=dict)   # for this process (None: unset)
-    nice: int = 0            # CPU niceness of the process (tvc_runtime.runner's NICE_ENV); 0: the default
+    nice: int = 0            # CPU niceness of the process (tvc_runtime.priority's NICE_ENV); 0: the default
 
     def process_environment(self) -> dict[str, str | None]:
         """:attr:`environment` plus the niceness, as the process is started with (None: unset)."""
