@@ -2,8 +2,9 @@
 
 import pytest
 
-from tvc_bringup.graph import GraphOptions, NodeSpec, hardware_graph, simulation_graph
+from tvc_bringup.graph import OFF_LOOP_NICE, GraphOptions, NodeSpec, hardware_graph, simulation_graph
 from tvc_bringup.launcher import parse_launch_arguments
+from tvc_runtime.priority import NICE_ENV
 
 
 def fake_share(package):
@@ -28,6 +29,22 @@ def test_realtime_graph_uses_wall_time():
     nodes = simulation_graph(parse_launch_arguments(['mode:=realtime', 'duration:=0']), fake_share)
     assert not any(n.parameters.get('use_sim_time') for n in nodes)
     assert not any(n.required for n in nodes)
+
+
+@pytest.mark.parametrize('build, args, nice', [(simulation_graph, ['mode:=realtime'], OFF_LOOP_NICE),
+                                               (hardware_graph, [], OFF_LOOP_NICE),
+                                               # lock-step: the markers must keep up with a loop at full speed
+                                               (simulation_graph, ['mode:=lockstep'], 0)])
+def test_only_the_nodes_off_the_loop_run_at_a_lower_priority_in_real_time(build, args, nice):
+    nodes = by_name(build(parse_launch_arguments(['live:=true', *args]), fake_share))
+    off_loop = {'rig_markers', 'live_server'}
+    assert off_loop < set(nodes) and 0 < OFF_LOOP_NICE <= 19
+    for name, spec in nodes.items():
+        expected = nice if name in off_loop else 0
+        assert spec.nice == expected
+        assert spec.process_environment().get(NICE_ENV) == (str(expected) if expected else None)
+        # the discovery settings stay beside it
+        assert spec.environment.items() <= spec.process_environment().items()
 
 
 def test_hardware_graph_swaps_plant_for_bridge():
@@ -181,3 +198,5 @@ def test_composed_runner_rejects_bad_arguments_and_uncomposable_nodes(capsys):
         for spec in simulation_graph(parse_launch_arguments(args), fake_share):
             if (spec.package, spec.executable) not in composed.SEPARATE:
                 assert composed.node_class(spec).__name__.endswith('Node')
+    # in real time the rig markers run apart (their callbacks off the loop's thread), in lock-step in turn with it
+    assert composed.separate('realtime') - composed.separate('lockstep') == {('tvc_viz', 'markers')}
