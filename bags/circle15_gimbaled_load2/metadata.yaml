@@ -5,30 +5,8 @@ rosbag2_bagfile_information:
     nanoseconds: 5000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2813
+  message_count: 2848
   topics_with_message_count:
-  - topic_metadata:
-      name: /diagnostics
-      type: diagnostic_msgs/msg/DiagnosticArray
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 30
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
@@ -65,7 +43,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 0
+    message_count: 35
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
@@ -104,6 +82,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac
     message_count: 22
   - topic_metadata:
+      name: /diagnostics
+      type: diagnostic_msgs/msg/DiagnosticArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+    message_count: 30
+  - topic_metadata:
       name: /tvc/valves/command
       type: tvc_interfaces/msg/ValveCommand
       serialization_format: cdr
@@ -126,8 +126,8 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_ee8f27ce0e86b5aca86a273152caa6ad6801bf065d3374f461e44cc309e2a9ed
     message_count: 251
   - topic_metadata:
-      name: /tvc/attitude/setpoint
-      type: tvc_interfaces/msg/AttitudeSetpoint
+      name: /tvc/valves/demand
+      type: tvc_interfaces/msg/ValveDemand
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -145,7 +145,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
+      type_description_hash: RIHS01_c85406dcd0e4e9f080f7608835ba755e8d94a4a6528de8df5cfb20453543ac03
     message_count: 251
   - topic_metadata:
       name: /clock
@@ -212,6 +212,28 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
+    message_count: 251
+  - topic_metadata:
+      name: /tvc/attitude/setpoint
+      type: tvc_interfaces/msg/AttitudeSetpoint
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
     message_count: 251
   - topic_metadata:
       name: /tvc/gimbal/joint_states
@@ -323,28 +345,6 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_f3579f1851377687bd91cec20a02ac4cf76a0e6dd1fb2e628337d09e5aad2dc0
     message_count: 251
-  - topic_metadata:
-      name: /tvc/valves/demand
-      type: tvc_interfaces/msg/ValveDemand
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_c85406dcd0e4e9f080f7608835ba755e8d94a4a6528de8df5cfb20453543ac03
-    message_count: 251
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -355,6 +355,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 5000000000
-    message_count: 2813
+    message_count: 2848
   custom_data: null
   ros_distro: jazzy

@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 5000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2821
+  message_count: 2812
   topics_with_message_count:
   - topic_metadata:
       name: /parameter_events
@@ -43,7 +43,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 14
+    message_count: 0
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
@@ -102,7 +102,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 24
+    message_count: 29
   - topic_metadata:
       name: /tvc/valves/command
       type: tvc_interfaces/msg/ValveCommand
@@ -355,6 +355,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 5000000000
-    message_count: 2821
+    message_count: 2812
   custom_data: null
   ros_distro: jazzy

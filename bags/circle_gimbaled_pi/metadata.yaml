@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 5000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 2839
+  message_count: 2805
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 42
+    message_count: 22
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 14
+    message_count: 0
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
@@ -124,28 +124,6 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_ee8f27ce0e86b5aca86a273152caa6ad6801bf065d3374f461e44cc309e2a9ed
-    message_count: 251
-  - topic_metadata:
-      name: /tvc/attitude
-      type: tvc_interfaces/msg/Attitude
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
     message_count: 251
   - topic_metadata:
       name: /tvc/attitude/setpoint
@@ -212,6 +190,28 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0993cdebd59d23933d65023352f07b204492c386531d5762a4bb9047a0d00f7b
+    message_count: 251
+  - topic_metadata:
+      name: /tvc/attitude
+      type: tvc_interfaces/msg/Attitude
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
     message_count: 251
   - topic_metadata:
       name: /tvc/gimbal/joint_states
@@ -355,6 +355,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 5000000000
-    message_count: 2839
+    message_count: 2805
   custom_data: null
   ros_distro: jazzy
