@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import Imu
 from tvc_interfaces.msg import Attitude
@@ -42,7 +42,8 @@ def test_each_call_carries_its_own_estimate():
     for k in (1, 2):
         est, raw = _estimate(k), _raw(k)
         att = out.attitude(est, raw.header.stamp)
-        wire = serialize_message(att)                      # what publish() sends, before the next refill
+        # what publish() sends, before the next refill (its fields: CDR padding bytes are uninitialised)
+        wire = repr(deserialize_message(serialize_message(att), Attitude))
         imu = out.imu(est, raw)
         assert (att.theta, att.phi, att.alpha, att.beta) == (est.theta, est.phi, est.alpha, est.beta)
         assert att.header.stamp.sec == k and att.header.frame_id == 'base_link'
@@ -59,7 +60,8 @@ def test_each_call_carries_its_own_estimate():
         assert list(imu.angular_velocity_covariance) == [1e-6 * k] * 9
         assert list(imu.linear_acceleration_covariance) == [1e-4 * k] * 9
         assert list(imu.orientation_covariance) == [0.0] * 9      # "covariance unknown"
-        assert serialize_message(out.attitude(est, raw.header.stamp)) == wire   # refilling is idempotent
+        again = deserialize_message(serialize_message(out.attitude(est, raw.header.stamp)), Attitude)
+        assert repr(again) == wire                                # refilling is idempotent
 
 
 def test_nominal_period_is_the_median_of_the_recent_steps():
