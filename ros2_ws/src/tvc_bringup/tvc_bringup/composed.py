@@ -40,7 +40,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.signals import SignalHandlerOptions
 
 from tvc_runtime import callback_stats
-from tvc_runtime.runner import EXECUTOR_ENV, EXECUTORS, INVALID_PARAMETERS, StopRequest, executor_kind
+from tvc_runtime.runner import (EXECUTOR_ENV, EXECUTORS, INVALID_PARAMETERS, StopRequest, executor_kind,
+                                wait_acknowledged)
 
 from .ament import share_directory
 from .graph import NodeSpec, simulation_graph
@@ -60,7 +61,7 @@ NODE_CLASSES = {
 # out of the control loop's process)
 SEPARATE = {('tvc_bags', 'record'), ('tvc_viz', 'live')}
 SEPARATE_IN_REAL_TIME = SEPARATE | {('tvc_viz', 'markers')}
-DRAIN = 0.2     # wall s spun after the plant finished, so its last reliable messages go out
+DRAIN = 0.2     # wall s spun after the plant finished, so the last set runs through the loop
 
 
 def separate(mode: str) -> set[tuple[str, str]]:
@@ -134,6 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             end = time.monotonic() + DRAIN
             while time.monotonic() < end and context.ok():
                 executor.spin_once(timeout_sec=0.05)
+            if not wait_acknowledged(nodes):   # the recorder's bag then holds the run's tail
+                plant.get_logger().warning('not every reader acknowledged the last samples')
     finally:
         for node in nodes:
             executor.remove_node(node)

@@ -8,9 +8,12 @@ import time
 from pathlib import Path
 
 import pytest
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import UInt32
 
 from tvc_runtime import callback_stats
-from tvc_testing.fixtures import ros_env
+from tvc_runtime.runner import wait_acknowledged
+from tvc_testing.fixtures import ros_env, spin_until
 
 NODE = '''
 import sys
@@ -152,3 +155,21 @@ def test_callback_stats_time_every_call_on_either_executor(ros_domain, tmp_path,
     assert all(0.0 <= t < 1.0 for t in times)
     # the spinning thread ran the callbacks; the process holds that thread
     assert sum(times) <= stats['/probe']['thread_cpu'] <= stats['/probe']['process_cpu']
+
+
+def test_wait_acknowledged_returns_once_the_reader_holds_every_sample(node_factory, executor):
+    """A writer that ends after wait_acknowledged loses nothing for a reader that has not yet
+    taken its samples: each acknowledged sample is in the reader's history (here KEEP_ALL, not
+    spun while the writer publishes), and the reader then takes every one."""
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    writer, reader = node_factory('ack_writer'), node_factory('ack_reader')
+    got = []
+    reader.create_subscription(UInt32, 'acked', lambda m: got.append(m.data), qos)
+    pub = writer.create_publisher(UInt32, 'acked', QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE))
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+    for k in range(300):
+        pub.publish(UInt32(data=k))
+    assert wait_acknowledged([writer], timeout=10.0)
+    writer.destroy_publisher(pub)          # what a finishing node does next
+    assert spin_until(executor, lambda: len(got) == 300, timeout=10.0)
+    assert got == list(range(300))

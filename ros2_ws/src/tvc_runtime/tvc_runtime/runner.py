@@ -42,9 +42,10 @@ import os
 import signal
 import sys
 import time
-from typing import Callable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -119,6 +120,39 @@ class StopRequest:
 
     def is_set(self) -> bool:
         return self._requested
+
+
+#: wall s a finishing node waits at most for its readers to acknowledge its last reliable samples
+ACK_TIMEOUT = 3.0
+
+
+def wait_acknowledged(nodes: Iterable[Node], timeout: float = ACK_TIMEOUT) -> bool:
+    """Wait until every reader has acknowledged what the reliable publishers of ``nodes`` sent.
+
+    A reliable writer resends a lost sample only while it exists: a node that ends
+    right after its last publish (the lock-step plant at its duration) would take
+    the tail of the run with it from a reader that is behind (a recorder on a
+    loaded machine lost its last sets after a fixed 0.2 s drain).  The middleware's
+    own threads resend meanwhile; best-effort publishers return at once.
+
+    Parameters
+    ----------
+    nodes : iterable of rclpy.node.Node
+    timeout : float
+        Wall s for all of them together (a reader that vanished is waited for that long).
+
+    Returns
+    -------
+    bool
+        Whether everything was acknowledged in time.
+    """
+    end = time.monotonic() + timeout
+    acked = True
+    for node in nodes:
+        for publisher in node.publishers:
+            left = max(end - time.monotonic(), 0.0)
+            acked = publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and acked
+    return acked
 
 
 def spin_for(executor, seconds: float, context=None) -> None:

@@ -35,7 +35,7 @@ from tvc_runtime import hardware_messages as hw
 from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.qos import RELIABLE_STREAM
-from tvc_runtime.runner import run
+from tvc_runtime.runner import run, wait_acknowledged
 from tvc_runtime.stamps import NS_PER_S, header_ns
 from tvc_sim.ground_truth import GroundTruthMessages
 from tvc_sim.lockstep import Lockstep
@@ -259,9 +259,12 @@ class PlantNode(Node):
 
 
 def _finish(node: PlantNode, drain) -> None:
-    """A plant that ran its duration reports once more and lets its last reliable messages go out."""
+    """A plant that ran its duration reports once more and waits for its readers to acknowledge
+    its last reliable messages (the recorder's bag then holds the whole run)."""
     if node.finished:
         node.publish_diagnostics()
+        if not wait_acknowledged([node]):
+            node.get_logger().warning('not every reader acknowledged the last samples')
         drain(0.2)
 
 
