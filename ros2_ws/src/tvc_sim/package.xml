@@ -22,6 +22,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>tvc_testing</test_depend>
+  <test_depend>tvc_bags</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>python3-serial</test_depend>
 

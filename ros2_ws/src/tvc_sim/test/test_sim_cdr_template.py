@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from tvc_interfaces.msg import ActuatorState, GroundTruth
 
+from tvc_bags.cdr import encode
 from tvc_model.params import load_platform
 from tvc_runtime import hardware_messages as hw
 from tvc_sim.cdr_template import CdrTemplate
@@ -78,3 +80,18 @@ def test_a_longer_string_moves_the_fields_after_it():
 def test_fields_that_are_not_primitive_or_out_of_order_are_refused(dynamic):
     with pytest.raises(ValueError):
         CdrTemplate(JointState(position=[0.0, 0.0]), dynamic)
+
+
+def test_the_plant_publishes_exactly_the_cdr_payload():
+    """Each serialised message of the plant is as long as its CDR payload (tvc_bags.cdr's encoder:
+    what a publisher of the message sends and a bag holds), not rclpy's longer buffer (8 bytes
+    past the payload for the joint states)."""
+    fast = SetMessages(1.5e-3, 2.5e-6)
+    state = PlantModel(load_platform(), 'gimbaled', 'load1').advance(0.02, lambda t: np.full((2, np.size(t)), 0.05))
+    samples = [(fast.clock(3, 7), Clock), (fast.joints(3, 7, [0.1, -0.2]), JointState),
+               (fast.actuators(3, 7, [1e5, 2e5], [3e5, 4e5], 1.5e6, [10.0, -20.0]), ActuatorState),
+               (GroundTruthMessages('base_link')(state, 3, 7), GroundTruth),
+               *((fast.imu(name, 3, 7, [0.1, 0.2, 0.3], [1.0, 2.0, 9.8]), Imu) for name in hw.IMU_FRAMES)]
+    for data, cls in samples:
+        exact = encode(f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}', deserialize_message(data, cls))
+        assert len(data) == len(exact), cls.__name__

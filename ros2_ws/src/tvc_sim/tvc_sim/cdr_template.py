@@ -108,7 +108,9 @@ class CdrTemplate:
         offsets = [layout.leaves[p][0] for p in dynamic]
         if offsets != sorted(offsets) or len(set(offsets)) != len(offsets):
             raise ValueError(f'{self._type.__name__}: dynamic fields not in the message order')
-        self._buffer = bytearray(data)
+        # the payload only: rclpy's buffer can run past it (bytes that a publisher of the message
+        # would not send, and that a reader checking the length, such as rosbags, refuses)
+        self._buffer = bytearray(data[:_HEADER + layout.end])
         self._runs = self._group(dynamic, layout)
         self.size = len(dynamic)
         self._check(dynamic, layout)
