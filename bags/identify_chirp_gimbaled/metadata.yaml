@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 11000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 6146
+  message_count: 6134
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 48
+    message_count: 51
   - topic_metadata:
       name: /parameter_events
       type: rcl_interfaces/msg/ParameterEvent
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-    message_count: 15
+    message_count: 0
   - topic_metadata:
       name: /rosout
       type: rcl_interfaces/msg/Log
@@ -126,8 +126,8 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_ee8f27ce0e86b5aca86a273152caa6ad6801bf065d3374f461e44cc309e2a9ed
     message_count: 551
   - topic_metadata:
-      name: /tvc/attitude/setpoint
-      type: tvc_interfaces/msg/AttitudeSetpoint
+      name: /tvc/attitude
+      type: tvc_interfaces/msg/Attitude
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -145,7 +145,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
+      type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
     message_count: 551
   - topic_metadata:
       name: /clock
@@ -192,8 +192,8 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_0993cdebd59d23933d65023352f07b204492c386531d5762a4bb9047a0d00f7b
     message_count: 551
   - topic_metadata:
-      name: /tvc/attitude
-      type: tvc_interfaces/msg/Attitude
+      name: /tvc/attitude/setpoint
+      type: tvc_interfaces/msg/AttitudeSetpoint
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -211,7 +211,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_8447eeaf534e87b88825699850a73e191c49c0ca5ffa1b18fd9dc6b675566ffa
+      type_description_hash: RIHS01_e94ee84568974b0a3df6d9e7b4a2d970760eae1a3ec415b3f24afd59bb65cb88
     message_count: 551
   - topic_metadata:
       name: /tvc/gimbal/joint_states
@@ -355,6 +355,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 11000000000
-    message_count: 6146
+    message_count: 6134
   custom_data: null
   ros_distro: jazzy
