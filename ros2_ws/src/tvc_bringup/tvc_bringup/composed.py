@@ -135,8 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             end = time.monotonic() + DRAIN
             while time.monotonic() < end and context.ok():
                 executor.spin_once(timeout_sec=0.05)
-            if not wait_acknowledged(nodes):   # the recorder's bag then holds the run's tail
-                plant.get_logger().warning('not every reader acknowledged the last samples')
+            wait_acknowledged(nodes)   # the recorder's bag then holds the run's tail
     finally:
         for node in nodes:
             executor.remove_node(node)

@@ -28,7 +28,7 @@ from tvc_runtime.parameters import declare_platform_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.sim_clock import ClockTicks
-from tvc_runtime.stamps import from_ns, to_ns
+from tvc_runtime.stamps import from_ns
 
 from .trajectories import Reachability, Trajectory, TrajectorySpec
 from .trajectory_params import SPEC_FIELDS, trajectory_spec
@@ -66,7 +66,7 @@ class TrajectoryNode(Node):
             # one setpoint per /clock tick: a sim-time timer skips ticks when the clock steps
             # by exactly its period (lock-step), which would make the setpoint lag at random.
             # The node's one /clock subscription also sets its clock (one wake a step, not two)
-            ClockTicks(self, self._on_clock, 10)
+            self._ticks = ClockTicks(self, self._on_clock, 10)
         else:
             self._timer = self.create_timer(1.0 / rate, lambda: self._tick(self.get_clock().now().nanoseconds))
         self.get_logger().info(f'{self._trajectory.spec} on the {joint} joint at {rate:g} Hz, '
@@ -92,9 +92,9 @@ class TrajectoryNode(Node):
         self.get_logger().info(f'parameters changed; restarting {trajectory.spec}')
         return None
 
-    def _on_clock(self, msg: Clock) -> None:
+    def _on_clock(self, _msg: Clock) -> None:
         """A /clock tick under sim time (the node clock has taken it): its setpoint goes out."""
-        self._tick(to_ns(msg.clock))
+        self._tick(self._ticks.ns)
 
     def _tick(self, clock_ns: int) -> None:
         """Publish the setpoint for ``clock_ns`` + lookahead (a /clock of 0 is the lock-step's step 0).

@@ -144,14 +144,19 @@ def wait_acknowledged(nodes: Iterable[Node], timeout: float = ACK_TIMEOUT) -> bo
     Returns
     -------
     bool
-        Whether everything was acknowledged in time.
+        Whether everything was acknowledged in time (if not, each node whose readers did
+        not acknowledge logs a warning).
     """
     end = time.monotonic() + timeout
     acked = True
     for node in nodes:
+        node_acked = True
         for publisher in node.publishers:
             left = max(end - time.monotonic(), 0.0)
-            acked = publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and acked
+            node_acked = publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and node_acked
+        if not node_acked:
+            node.get_logger().warning('not every reader acknowledged the last samples')
+        acked = acked and node_acked
     return acked
 
 

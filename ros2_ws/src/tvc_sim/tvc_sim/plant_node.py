@@ -263,8 +263,7 @@ def _finish(node: PlantNode, drain) -> None:
     its last reliable messages (the recorder's bag then holds the whole run)."""
     if node.finished:
         node.publish_diagnostics()
-        if not wait_acknowledged([node]):
-            node.get_logger().warning('not every reader acknowledged the last samples')
+        wait_acknowledged([node])
         drain(0.2)
 
 
