@@ -38,7 +38,11 @@ def nominal():
 
 def test_the_nominal_calibrations_change_nothing(nominal):
     rec = nominal['recorded']
-    assert nominal['platform_file'] == {'file': 'the packaged platform.yaml', 'origin': 'default'}
+    # the bag holds the estimator's platform_file when its recorder caught the node's first
+    # parameter event (a race of the run's start-up): then the bag is the origin, else the default
+    recorded = 'platform_file' in replay.Bag(BAG).node_parameters('estimator')
+    assert nominal['platform_file'] == {'file': 'the packaged platform.yaml',
+                                        'origin': 'bag' if recorded else 'default'}
     assert rec['reproduced'] and rec['matched'] == rec['messages'] > 200
     assert all(v == 0.0 for v in rec['max_abs_diff_rad'].values()) and rec['status_differs'] == 0
 
