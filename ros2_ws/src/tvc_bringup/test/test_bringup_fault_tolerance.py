@@ -223,7 +223,7 @@ def _kill_and_restart(graph: Graph, executor, obs: Observer, name: str, kill_at_
     for k, c in obs.commands.items():
         if k > restarted_at:   # CONTRACTS.md: a command answers the set of its stamp
             assert c.step == round(k / PERIOD_NS)
-    return {'last': last, 'first_missed': first_missed, 'recovered': recovered}
+    return {'last': last, 'first_missed': first_missed, 'restarted': restarted_at, 'recovered': recovered}
 
 
 def _bag_events(bag) -> tuple[list[int], list[str]]:
@@ -276,7 +276,10 @@ def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_fac
     t = np.round((s.t['sim/ground_truth'] + s.t0) * 1e9).astype(np.int64)
     spool = s.data['sim/ground_truth']['spool']
     for name, ev in events.items():
-        window = (t >= ev['first_missed'] + 2 * PERIOD_NS) & (t < ev['recovered'])
+        # From two periods after the last valid command until the restart: 'recovered' is the
+        # observer's first moving set, later than the plant's when the observer fell more than the
+        # plant's reliable history (100 sets) behind on a loaded machine and lost sets.
+        window = (t >= ev['first_missed'] + 2 * PERIOD_NS) & (t <= ev['restarted'])
         assert window.sum() >= 3, name
         assert np.all(np.abs(spool[window]) <= AT_NULL), f'{name}: bag shows spools off null'
         before = (t > ev['first_missed'] - 10 * PERIOD_NS) & (t < ev['first_missed'])

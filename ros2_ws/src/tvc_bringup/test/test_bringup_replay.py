@@ -22,7 +22,7 @@ from tvc_interfaces.msg import Attitude, AttitudeSetpoint, ValveDemand
 from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_testing.fixtures import next_domain_id, ros_env
-from tvc_runtime.stamps import header_seconds
+from tvc_runtime.stamps import header_ns, header_seconds
 
 from tvc_bringup import replay
 from tvc_bringup.experiments import EXPERIMENTS, run
@@ -35,9 +35,18 @@ NEEDED = ('imu/lower/data_raw', 'gimbal/joint_states', 'sim/ground_truth', 'atti
 
 
 def _complete(bag) -> list[str]:
-    """The topics the tests need that the recording lacks."""
+    """What the recording lacks for the tests: topics, or IMU samples the shadow estimator took.
+
+    Both are best effort: on a loaded machine the recorder can lose a sample the estimator
+    received, and no replay can reproduce a filter fed a sample that is not in the bag.
+    """
     b = replay.Bag(bag)
-    return [t for t in NEEDED if b.find(t) is None or b.reader.topics[b.find(t)].message_count < 100]
+    lacking = [t for t in NEEDED if b.find(t) is None or b.reader.topics[b.find(t)].message_count < 100]
+    if not lacking:
+        imu = {header_ns(m.header) for _, m in b.read(b.find('imu/lower/data_raw'))}
+        lost = [s for s in (header_ns(m.header) for _, m in b.read(b.find('attitude/estimate'))) if s not in imu]
+        lacking += [f'{len(lost)} IMU samples the estimator took'] if lost else []
+    return lacking
 
 
 @pytest.fixture(scope='module')
@@ -137,37 +146,44 @@ def _static_bag(path, alpha, beta, seconds=3.0, drop_imu=False, parameters=None)
     return path
 
 
-def test_replay_takes_the_samples_the_node_received(tmp_path):
-    """A node that took the 3rd copy of the re-offered set 0, missed sample 60 and whose estimate 5 was lost."""
-    platform = load_platform()
-    config = replay.estimator_config({'joint': 'homokinetic'})
-    g = float(np.linalg.norm(platform.geometry.gravity))
-    rng = np.random.default_rng(3)
+def _noisy_imu(k: int, rng) -> Imu:
+    """An IMU sample at rest with white noise, stamped at DAQ step ``k``."""
+    noise = rng.standard_normal(6)
+    m = _stamp(Imu(), k)
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (noise[:3] * 1e-3).tolist()
+    m.linear_acceleration.x, m.linear_acceleration.y = (noise[3:5] * 0.03).tolist()
+    m.linear_acceleration.z = float(np.linalg.norm(load_platform().geometry.gravity)) + 0.03 * noise[5]
+    return m
 
-    def imu(k, noise):
-        m = _stamp(Imu(), k)
-        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (noise[:3] * 1e-3).tolist()
-        m.linear_acceleration.x, m.linear_acceleration.y = (noise[3:5] * 0.03).tolist()
-        m.linear_acceleration.z = g + 0.03 * noise[5]
-        return m
 
-    samples = [imu(0, rng.standard_normal(6)) for _ in range(4)] + \
-        [imu(k, rng.standard_normal(6)) for k in range(1, 151)]
-    node = AttitudeEstimator(platform, config)     # what the node received and published
-    received = [samples[2]] + [m for m in samples[4:] if stamp_k(m) != 60]
-    with BagWriter(tmp_path / 'received') as w:
+def _write_run(path, in_bag: list, received: list, unrecorded=()):
+    """A bag of the IMU samples ``in_bag`` and the homokinetic estimates of the samples a node ``received``.
+
+    ``unrecorded``: steps whose estimate the recorder lost.
+    """
+    node = AttitudeEstimator(load_platform(), replay.estimator_config({'joint': 'homokinetic'}))
+    with BagWriter(path) as w:
         w.add_topic('/tvc/imu/lower/data_raw', 'sensor_msgs/msg/Imu')
         w.add_topic('/tvc/attitude', 'tvc_interfaces/msg/Attitude')
-        for m in samples:
+        for m in in_bag:
             w.write('/tvc/imu/lower/data_raw', encode('sensor_msgs/msg/Imu', m), stamp_k(m) * DT_NS)
         for m in received:
             e = node.update(header_seconds(m.header), [m.angular_velocity.x, m.angular_velocity.y,
                                                             m.angular_velocity.z],
                             [m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z])
-            if stamp_k(m) != 5:
+            if stamp_k(m) not in unrecorded:
                 att = _stamp(Attitude(theta=e.theta, phi=e.phi, alpha=e.alpha, beta=e.beta, status=e.status,
                                       source=Attitude.SOURCE_COMPLEMENTARY), stamp_k(m))
                 w.write('/tvc/attitude', encode('tvc_interfaces/msg/Attitude', att), stamp_k(m) * DT_NS + 1)
+    return path
+
+
+def test_replay_takes_the_samples_the_node_received(tmp_path):
+    """A node that took the 3rd copy of the re-offered set 0, missed sample 60 and whose estimate 5 was lost."""
+    rng = np.random.default_rng(3)
+    samples = [_noisy_imu(0, rng) for _ in range(4)] + [_noisy_imu(k, rng) for k in range(1, 151)]
+    received = [samples[2]] + [m for m in samples[4:] if stamp_k(m) != 60]
+    _write_run(tmp_path / 'received', samples, received, unrecorded=(5,))
     r = replay.replay_estimator(replay.Bag(tmp_path / 'received'), joint='homokinetic')
     rec = r['recorded']
     assert (rec['reoffered_samples'], rec['took_another_copy']) == (3, 1)
@@ -180,6 +196,17 @@ def test_replay_takes_the_samples_the_node_received(tmp_path):
 
 def stamp_k(m):
     return (m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec) // DT_NS
+
+
+def test_a_sample_the_recorder_lost_is_reported_not_reproduced(tmp_path):
+    """The node estimated sample 60, which the (best-effort) recorder lost: no replay can feed it."""
+    rng = np.random.default_rng(4)
+    samples = [_noisy_imu(k, rng) for k in range(151)]
+    bag = _write_run(tmp_path / 'lost', [m for m in samples if stamp_k(m) != 60], samples)
+    rec = replay.replay_estimator(replay.Bag(bag), joint='homokinetic')['recorded']
+    assert rec['missing_in_bag'] == 1 and rec['matched'] == rec['messages'] - 1 == 150
+    assert not rec['reproduced'] and 'the recorder missed samples the estimator received' in rec['note']
+    assert max(rec['max_abs_diff_rad'].values()) > 0.0      # the filter state after the gap differs
 
 
 def test_error_against_the_encoders_is_the_held_angle(tmp_path):
