@@ -275,13 +275,16 @@ def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_fac
     s = load_series(bag, NS)
     t = np.round((s.t['sim/ground_truth'] + s.t0) * 1e9).astype(np.int64)
     spool = s.data['sim/ground_truth']['spool']
+    moving = np.max(np.abs(spool), axis=1) > AT_NULL
     for name, ev in events.items():
-        # From two periods after the last valid command until the restart: 'recovered' is the
-        # observer's first moving set, later than the plant's when the observer fell more than the
-        # plant's reliable history (100 sets) behind on a loaded machine and lost sets.
-        window = (t >= ev['first_missed'] + 2 * PERIOD_NS) & (t <= ev['restarted'])
+        # The bag's own first moving set after the fail-safe took over: the spools stayed at null
+        # until after the restart.  (The observer's 'recovered' can be later: on a loaded machine it
+        # can fall more than the plant's reliable history, 100 sets, behind and lose sets.)
+        after_null = t >= ev['first_missed'] + 2 * PERIOD_NS
+        recovered = t[after_null & moving][0]
+        assert recovered > ev['restarted'], (name, ev, recovered)
+        window = after_null & (t < recovered)
         assert window.sum() >= 3, name
-        assert np.all(np.abs(spool[window]) <= AT_NULL), f'{name}: bag shows spools off null'
         before = (t > ev['first_missed'] - 10 * PERIOD_NS) & (t < ev['first_missed'])
         after = (t >= ev['recovered']) & (t <= end)
         assert np.any(np.abs(spool[before]) > AT_NULL), f'{name}: the bag shows no motion before the kill'
