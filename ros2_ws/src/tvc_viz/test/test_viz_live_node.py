@@ -181,9 +181,12 @@ def test_client_subscribes_decodes_markers_and_attitude_and_cannot_write(graph):
         assert not commands                                  # nothing reached the graph
         assert server.counts['received'] > 0
         assert server.watched == sorted(topics.values())
+        # read through the tap, drained once a forward period: no subscription of the server node wakes its executor
+        assert not list(server.subscriptions)
         # its readers are best effort: the loop's reliable writers keep no acknowledgement state for a viewer
+        reader = server.tap.node.get_name()
         for topic in topics.values():
-            mine = [i for i in probe.get_subscriptions_info_by_topic(topic) if i.node_name == server.get_name()]
+            mine = [i for i in probe.get_subscriptions_info_by_topic(topic) if i.node_name == reader]
             assert mine and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in mine)
         client.send('unsubscribe', subscriptionIds=list(by_sub))
         assert client.pump(lambda: not server.watched, timeout=5)    # unwatched: unsubscribed again

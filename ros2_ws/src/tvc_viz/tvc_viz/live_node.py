@@ -3,19 +3,24 @@
 Every ``discovery_period`` the node looks for new topics (those of its
 namespace and ``/diagnostics``, or the ``topics`` listed) and advertises each
 one as a :class:`tvc_viz.live_server.LiveServer` channel.  While a client
-watches a channel, the node subscribes its topic raw (``raw=True``: the
-serialized CDR bytes, as a bag holds them) with a best-effort, volatile QoS (it
-matches reliable and best-effort publishers alike and never makes a publisher
-wait for it) and forwards every message stamped with the node clock (sim time
-in lock-step, as the recorder stamps its bags); when no client watches, it
-holds no subscription, so an unwatched server costs the graph nothing.  A
-client sees a topic's data at most ``discovery_period`` after subscribing.  The server accepts no
-client publishing, parameter or service request: the node has no path back
-into the graph.
+watches a channel, the node reads its topic raw (the serialized CDR bytes, as a
+bag holds them) with a best-effort, volatile QoS (it matches reliable and
+best-effort publishers alike and never makes a publisher wait for it) and
+forwards every message stamped with the node clock (sim time in lock-step, as
+the recorder stamps its bags).  The topics are read through a
+:class:`tvc_runtime.topic_tap.TopicTap`, drained once every ``forward_period``
+(wall time): one executor wake forwards every topic's messages of the period,
+instead of one wake per message, the viewer seeing them at most a period
+later.  When no client watches, it holds no subscription and no forwarding
+timer, so an unwatched server costs the graph nothing.  A client sees a
+topic's data at most ``discovery_period`` after subscribing.  The server
+accepts no client publishing, parameter or service request: the node has no
+path back into the graph.
 """
 
 from __future__ import annotations
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -24,11 +29,13 @@ from tvc_bags.msgtypes import message_class
 from tvc_bags.selection import is_hidden
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.runner import run
+from tvc_runtime.topic_tap import TopicTap
 
 from .live_server import LiveServer
 from .specs import LIVE
 
-SUBSCRIPTION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+# depth: the messages of one forward period, with room for a lock-step sim running faster than real time
+SUBSCRIPTION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
                               reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 ALWAYS = ('/diagnostics',)
 NEVER = ('/rosout', '/parameter_events')   # logs and parameter traffic: not part of the view
@@ -45,6 +52,8 @@ class LiveServerNode(Node):
         messages received, topics served, topics refused (several types, no definition).
     watched : list of str
         Topics subscribed now (a client watches their channels).
+    tap : TopicTap
+        The subscriptions of the watched topics.
     """
 
     def __init__(self, **kwargs):
@@ -53,16 +62,18 @@ class LiveServerNode(Node):
         self._wanted = {self.resolve_topic_name(t) for t in v['topics'] if t}
         self.server = LiveServer(v['host'], v['port'], message_backlog=v['message_backlog'])
         self._types: dict[str, type] = {}     # topics served -> message class
-        self._subs = {}                       # topics watched -> raw subscription
+        self.tap = TopicTap(self, SUBSCRIPTION_QOS)
         self._refused: set[str] = set()
         self.counts = {'received': 0, 'topics': 0, 'refused': 0}
+        self._forward_timer = self.create_timer(v['forward_period'], self.forward, autostart=False,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(v['discovery_period'], self.discover)
         self.discover()
         self.get_logger().info(f'Foxglove live view (read-only) on {self.server.url}')
 
     @property
     def watched(self) -> list[str]:
-        return sorted(self._subs)
+        return self.tap.topics
 
     def _selects(self, topic: str) -> bool:
         if self._wanted:
@@ -89,21 +100,26 @@ class LiveServerNode(Node):
             self.counts['topics'] += 1
             self.get_logger().info(f'serving {topic} [{types[0]}]')
         for topic, cls in self._types.items():
-            watched = self.server.watched(topic)
-            if watched and topic not in self._subs:
-                self._subs[topic] = self.create_subscription(cls, topic, self._forwarder(topic),
-                                                             SUBSCRIPTION_QOS, raw=True)
-            elif not watched and topic in self._subs:
-                self.destroy_subscription(self._subs.pop(topic))
+            if self.server.watched(topic):
+                self.tap.subscribe(topic, cls, raw=True)
+            elif topic in self.tap.topics:
+                self.tap.unsubscribe(topic)
+        if self.tap.topics and self._forward_timer.is_canceled():
+            self._forward_timer.reset()
+        elif not self.tap.topics:
+            self._forward_timer.cancel()
 
-    def _forwarder(self, topic: str):
-        def forward(data: bytes) -> None:       # one argument: rclpy passes no message info
-            self.server.log(topic, data, self.get_clock().now().nanoseconds)
-            self.counts['received'] += 1
-        return forward
+    def forward(self) -> None:
+        """Send every message of the watched topics queued since the last call to the clients."""
+        now = self.get_clock().now().nanoseconds
+        for topic in self.tap.topics:
+            for data, _info in self.tap.take(topic):
+                self.server.log(topic, data, now)
+                self.counts['received'] += 1
 
     def destroy_node(self) -> None:
         self.server.close()
+        self.tap.destroy()
         super().destroy_node()
 
 
