@@ -23,6 +23,9 @@ at run time (``ros2 param set``, a lifecycle transition) need an operator
 enclave added on purpose.  The recorder and the live server subscribe what
 they find (``record -a``, the viewer's choice): their profiles allow every
 topic the graph's nodes may publish (the live server: those it serves).
+A node's :class:`tvc_runtime.topic_tap.TopicTap` is a hidden node of the
+same process, so of the same participant and enclave: its subscriptions are
+its owner's (the controller reads ``attitude/setpoint`` through one).
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from tvc_model.param_spec import ParamSpecError
+from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
@@ -61,13 +62,11 @@ class Rig:
         assert spin_until(self.executor, lambda: abs(self.node.get_clock().now().nanoseconds * 1e-9 - t) < 1e-6)
 
     def send_setpoint(self, t, theta, phi, theta_rate=0.0, phi_rate=0.0):
+        """Publish a setpoint and wait until the node's reader holds it (taken at its next attitude or check)."""
         msg = AttitudeSetpoint(theta=theta, phi=phi, theta_rate=theta_rate, phi_rate=phi_rate)
         _time(msg.header.stamp, t)
-        before = self.node.counts['rejected_setpoint']
         self.setpoint.publish(msg)
-        # the node keeps the latest valid setpoint or counts a rejection
-        spin_until(self.executor, lambda: any(s.header.stamp == msg.header.stamp for s in self.node._gate.setpoints)
-                   or self.node.counts['rejected_setpoint'] > before, timeout=3.0)
+        assert self.setpoint.wait_for_all_acked(Duration(seconds=3.0))
 
     def send_attitude(self, t, theta, phi, status=0):
         alpha, beta = gimbal_angles_from_axis(table_axis(theta, phi))
@@ -197,6 +196,19 @@ def test_sim_time_watchdog_runs_once_a_period_as_the_clock_advances(node_factory
     np.testing.assert_allclose(np.diff([_seconds(d.header.stamp) for d in nulls]), PERIOD, atol=1e-6)
 
 
+def test_setpoints_cost_no_wake_and_are_taken_at_the_watchdog_check_without_attitudes(node_factory, executor):
+    # Two executor wakes a lock-step step: the attitude and the /clock tick; the setpoints are read
+    # through the node's tap (a reader no executor dispatches) when an attitude or a check comes.
+    rig = Rig(node_factory, executor, controller='p')
+    assert sorted(sub.topic_name for sub in rig.node.subscriptions) == ['/attitude', '/clock']
+    rig.tick(2.0)
+    rig.send_setpoint(2.0, math.inf, 0.0)
+    spin_for(executor, 0.3)
+    assert rig.node.counts['rejected_setpoint'] == 0          # not taken: no attitude, no check yet
+    rig.tick(2.0 + PERIOD)                                    # the watchdog's check, once a period
+    assert spin_until(executor, lambda: rig.node.counts['rejected_setpoint'] == 1, timeout=3.0)
+
+
 def test_nan_inputs_are_rejected_and_counted(node_factory, executor):
     rig = Rig(node_factory, executor, controller='p')
     rig.tick(2.0)
@@ -210,8 +222,8 @@ def test_nan_inputs_are_rejected_and_counted(node_factory, executor):
     assert all(math.isfinite(v) for v in (*rig.demands[-1].length_desired, *rig.demands[-1].length_actual))
     rig.tick(2.02)
     rig.send_setpoint(2.02, math.inf, 0.0)
-    assert rig.node.counts['rejected_setpoint'] == 1
     d = rig.send_attitude(2.02, 0.0, 0.0)
+    assert rig.node.counts['rejected_setpoint'] == 1
     assert d.status == ValveDemand.STATUS_INVALID_INPUT and list(d.output) == [0.0, 0.0]
     rig.tick(2.04)
     rig.send_setpoint(2.04, 1.0 * DEG, 0.0)        # a valid setpoint recovers

@@ -14,6 +14,12 @@ arrives before its setpoint is held until the setpoint comes, at most
 ``setpoint_wait`` wall seconds, so a run does not depend on how the processes
 are scheduled (:mod:`tvc_control.demand_gate`).
 
+The setpoints are read through a :class:`tvc_runtime.topic_tap.TopicTap`, not
+a subscription of their own: they are taken when an attitude arrives, at each
+watchdog check, and every :data:`HOLD_POLL` s while an attitude is held, so a
+step costs the node two executor wakes (the attitude and the /clock tick) in
+lock-step, not three.
+
 Fail-safe: a null demand (output 0, the valve at its null) with a status and a
 reason when the attitude is older than ``stale_periods`` periods (message
 stamp vs the node clock) or the setpoint used lags the attitude by more than
@@ -51,6 +57,7 @@ from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.sim_clock import ClockTicks
 from tvc_runtime.stamps import header_seconds
+from tvc_runtime.topic_tap import TopicTap
 
 from .actuator_targets import ActuatorTargets
 from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate
@@ -58,6 +65,8 @@ from .controller_params import controller_spec
 from .controllers import GAIN_NAMES, make_controller
 
 _REBUILD = {'load'} | {f'{k}.{g}' for k, gs in GAIN_NAMES.items() for g in gs}
+SETPOINT = 'attitude/setpoint'
+HOLD_POLL = 0.002      # s (wall): how often a held attitude looks for its setpoint
 
 
 
@@ -98,7 +107,8 @@ class ControllerNode(Node):
         self._rad_per_unit = self._platform.valve.rad_per_output_unit
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Attitude, 'attitude', self._on_attitude, 10)
-        self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', self._on_setpoint, 10)
+        self._setpoint_tap = TopicTap(self, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self._setpoint_tap.subscribe(SETPOINT, AttitudeSetpoint)
         if self.get_parameter('use_sim_time').value:
             # sim time (lock-step): checked on the node's one /clock subscription (that also sets
             # its clock), once a period, rather than by a timer of its own (one executor wake less
@@ -110,8 +120,9 @@ class ControllerNode(Node):
             self._ticks = None
             self.create_timer(self._period, self._watchdog)
         # wall clock: in lock-step sim time stands still while an attitude is held
-        self._wait_timer = self.create_timer(wait, self._on_wait_expired, autostart=False,
-                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._wait_timer = self.create_timer(wait, self._on_wait_expired, autostart=False, clock=steady)
+        self._poll_timer = self.create_timer(HOLD_POLL, self._take_setpoints, autostart=False, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f'{self._gate.controller.kind} controller on the {joint} joint, '
                                f'stale after {stale} (attitude) / {setpoint_stale} (setpoint) periods '
@@ -139,17 +150,20 @@ class ControllerNode(Node):
         return None
 
     # --- inputs ------------------------------------------------------------
-    def _on_setpoint(self, msg: AttitudeSetpoint) -> None:
-        why = self._gate.on_setpoint(msg)
-        if why:
-            self.counts['rejected_setpoint'] += 1
-            self._warn_setpoint(why)
+    def _take_setpoints(self) -> None:
+        """Every setpoint arrived since the last take, oldest first; releases a held attitude they answer."""
+        for msg, _info in self._setpoint_tap.take(SETPOINT):
+            why = self._gate.on_setpoint(msg)
+            if why:
+                self.counts['rejected_setpoint'] += 1
+                self._warn_setpoint(why)
         if self._gate.held_ready():
             self._release()
 
     def _on_attitude(self, msg: Attitude) -> None:
         if not self._auth.accept(msg):       # as if it never came: the watchdog nulls without genuine ones
             return
+        self._take_setpoints()
         values = (msg.theta, msg.phi, msg.alpha, msg.beta)
         if not all(map(math.isfinite, values)):
             self.counts['rejected_attitude'] += 1
@@ -160,11 +174,13 @@ class ControllerNode(Node):
             self._release(timed_out=True)
         if self._gate.hold(msg):
             self._wait_timer.reset()
+            self._poll_timer.reset()
             return
         self._publish(msg.header.stamp, self._gate.on_attitude(msg, self._now()))
 
     def _release(self, timed_out: bool = False) -> None:
         self._wait_timer.cancel()
+        self._poll_timer.cancel()
         held, demand = self._gate.release(self._now(), timed_out)
         self._publish(held.header.stamp, demand)
 
@@ -177,6 +193,7 @@ class ControllerNode(Node):
             self._release(timed_out=True)
         else:
             self._wait_timer.cancel()
+            self._poll_timer.cancel()
 
     # --- outputs -----------------------------------------------------------
     def _now(self) -> float | None:
@@ -216,6 +233,7 @@ class ControllerNode(Node):
             self._watchdog()
 
     def _watchdog(self) -> None:
+        self._take_setpoints()          # a setpoint stream that stops is seen without attitudes too
         now = self._now()
         if now is None:
             return
@@ -249,6 +267,11 @@ class ControllerNode(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [status] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
+
+
+    def destroy_node(self) -> None:
+        self._setpoint_tap.destroy()
+        super().destroy_node()
 
 
 def main(args=None) -> int:

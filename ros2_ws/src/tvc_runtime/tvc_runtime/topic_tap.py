@@ -23,6 +23,11 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 
+def tap_name(owner: str) -> str:
+    """Name of the tap node of node ``owner`` (hidden; its endpoints are the owner's, in its enclave)."""
+    return f'_{owner}_tap'
+
+
 class TopicTap:
     """Subscriptions of ``owner``'s topics that nothing spins; read with :meth:`take`.
 
@@ -38,7 +43,7 @@ class TopicTap:
     def __init__(self, owner: Node, qos: QoSProfile):
         self._owner = owner
         self._qos = qos
-        self.node = Node(f'_{owner.get_name()}_tap', namespace=owner.get_namespace(), context=owner.context,
+        self.node = Node(tap_name(owner.get_name()), namespace=owner.get_namespace(), context=owner.context,
                          use_global_arguments=False, enable_rosout=False, start_parameter_services=False,
                          parameter_overrides=[Parameter('start_type_description_service', value=False)])
         self._subs: dict[str, Any] = {}
