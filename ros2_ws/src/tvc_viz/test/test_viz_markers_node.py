@@ -48,6 +48,8 @@ def rig(node_factory, **params):
 
 def test_ground_truth_in_lockstep_waits_for_the_setpoint_of_its_stamp(node_factory, executor):
     node, probe, got = rig(node_factory, joint='homokinetic', await_setpoint=True)
+    # the setpoints are read through the node's tap: they wake no executor, the ground truth does
+    assert [sub.topic_name for sub in node.subscriptions] == ['/sim/ground_truth']
     pub_gt = probe.create_publisher(GroundTruth, 'sim/ground_truth', RELIABLE)
     pub_sp = probe.create_publisher(AttitudeSetpoint, 'attitude/setpoint', 10)
     diags = []
@@ -95,9 +97,10 @@ def test_ground_truth_in_lockstep_waits_for_the_setpoint_of_its_stamp(node_facto
         np.testing.assert_allclose(endpoints(actuator(got[2], i))[1], c3[i], atol=1e-9)
     assert [(m.ns, m.id) for m in got[2].markers] == [(m.ns, m.id) for m in got[0].markers]
     # diagnostics warn for the period that had them, then recover
+    n = len(diags)
     for _ in range(2):
         node._publish_diagnostics()
-    assert spin_until(executor, lambda: len(diags) >= 2)
+    assert spin_until(executor, lambda: len(diags) >= n + 2)
     assert diags[-1].status[0].level == DiagnosticStatus.OK
     # the 1 s timer may have reported part of it already: the warnings add up to what happened
     warned = [re.findall(r'\d+', d.status[0].message) for d in diags if d.status[0].level == DiagnosticStatus.WARN]

@@ -33,11 +33,12 @@ def test_unneeded_parts_are_the_newest_value():
 def test_a_newer_trigger_releases_an_incomplete_set_first():
     j = StampJoin(['truth', 'setpoint'], needed=['setpoint'])
     j.add('setpoint', 0, 's0')
-    assert j.add('truth', 20, 't20') == []          # its setpoint is lost
+    assert not j.waiting
+    assert j.add('truth', 20, 't20') == [] and j.waiting        # its setpoint is lost
     out = j.add('truth', 40, 't40')
-    assert stamps(out) == [(20, False)]
+    assert stamps(out) == [(20, False)] and j.waiting           # 40 waits now
     assert out[0].parts['setpoint'] == 's0'        # the newest one
-    assert stamps(j.add('setpoint', 40, 's40')) == [(40, True)]
+    assert stamps(j.add('setpoint', 40, 's40')) == [(40, True)] and not j.waiting
     assert j.counts['incomplete'] == 1 and j.counts['released'] == 2
 
 

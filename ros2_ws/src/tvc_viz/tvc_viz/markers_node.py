@@ -8,6 +8,12 @@ with its set's stamp and framed in ``frame_id`` (the fixed base frame F), and
 (:mod:`tvc_viz.stamp_join`): in lock-step (``await_setpoint``) a picture waits
 for the setpoint of its own stamp, so a bag holds the same markers whatever
 the scheduling; a re-offered set is answered with the previous picture.
+The setpoints are read through a :class:`tvc_runtime.topic_tap.TopicTap`
+rather than a subscription of their own: taken when a set's trigger (ground
+truth, or attitude) arrives and, while a set waits for its setpoint, every
+:data:`HOLD_POLL` s for at most :data:`HOLD_POLL_LIMIT` s (then the next set
+releases it, drawn with the newest setpoint, counted incomplete): a lock-step
+step costs the node two executor wakes (its trigger and /clock), not three.
 Messages with a non-finite attitude are counted and dropped.  The array is
 built once (:class:`RigMarkerArray`): each set sets only the moving markers'
 poses, scales, colours, points and texts again, in place, and every array
@@ -26,6 +32,7 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
@@ -38,6 +45,7 @@ from tvc_model.rotations import matrix_from_quaternion
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
+from tvc_runtime.topic_tap import TopicTap
 
 from .rig_model import CUBE, CYLINDER, LINE_LIST, SPHERE, TEXT, Primitive, RigModel, RigState
 from .specs import MARKERS, MARKERS_TOPIC
@@ -52,6 +60,9 @@ SENSOR_INPUT = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=Reliabilit
 MARKER_TYPES = {SPHERE: Marker.SPHERE, CYLINDER: Marker.CYLINDER, CUBE: Marker.CUBE,
                 LINE_LIST: Marker.LINE_LIST, TEXT: Marker.TEXT_VIEW_FACING}
 NAN2 = np.full(2, math.nan)
+SETPOINT = 'attitude/setpoint'
+HOLD_POLL = 0.002         # s (wall): how often a set waiting for its setpoint looks for it
+HOLD_POLL_LIMIT = 0.25    # s (wall): how long it looks before waiting for the next set's trigger
 
 
 def to_marker(p: Primitive, header: Header) -> Marker:
@@ -166,8 +177,11 @@ class RigMarkersNode(Node):
             self.create_subscription(Attitude, 'attitude', self._on_attitude, RELIABLE_INPUT)
             self.create_subscription(ActuatorState, 'actuators/state',
                                      lambda m: self._add('actuators', m), SENSOR_INPUT)
-        self.create_subscription(AttitudeSetpoint, 'attitude/setpoint', lambda m: self._add('setpoint', m),
-                                 RELIABLE_INPUT)
+        self._setpoint_tap = TopicTap(self, RELIABLE_INPUT)
+        self._setpoint_tap.subscribe(SETPOINT, AttitudeSetpoint)
+        self._polls_left = 0
+        self._poll_timer = self.create_timer(HOLD_POLL, self._poll, autostart=False,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f'rig markers on {self.resolve_topic_name(MARKERS_TOPIC)} from {self.source}, '
                                f'{self._joint} joint, {self._load}, in {self._frame}')
@@ -183,14 +197,34 @@ class RigMarkersNode(Node):
         if not all(math.isfinite(x) for x in (rv.x, rv.y)):
             self._reject('sim/ground_truth', msg)
             return
+        self._take_setpoints()
         self._add('truth', msg)
+        self._poll_if_waiting()
 
     def _on_attitude(self, msg: Attitude) -> None:
         o = msg.orientation
         if not (all(math.isfinite(x) for x in (o.x, o.y, o.z, o.w)) and (o.x, o.y, o.z, o.w) != (0, 0, 0, 0)):
             self._reject('attitude', msg)
             return
+        self._take_setpoints()
         self._add('attitude', msg)
+        self._poll_if_waiting()
+
+    def _take_setpoints(self) -> None:
+        for msg, _info in self._setpoint_tap.take(SETPOINT):
+            self._add('setpoint', msg)
+
+    def _poll_if_waiting(self) -> None:
+        """Look for the setpoint of a set still waiting for it (for at most HOLD_POLL_LIMIT s)."""
+        if self._join.waiting:
+            self._polls_left = round(HOLD_POLL_LIMIT / HOLD_POLL)
+            self._poll_timer.reset()
+
+    def _poll(self) -> None:
+        self._take_setpoints()
+        self._polls_left -= 1
+        if not self._join.waiting or self._polls_left <= 0:
+            self._poll_timer.cancel()
 
     def _reject(self, topic: str, msg) -> None:
         self.counts['rejected_non_finite'] += 1
@@ -236,6 +270,7 @@ class RigMarkersNode(Node):
 
     def _publish_diagnostics(self) -> None:
         """Counts since start; WARN when inputs were rejected or sets drawn incomplete or skipped in the last period."""
+        self._take_setpoints()       # a stream of setpoints without sets is not kept in the reader
         counts = {**self.counts, **self._join.counts}
         new = {k: counts[k] - self._reported.get(k, 0) for k in ('rejected_non_finite', 'incomplete', 'skipped_sets')}
         self._reported = counts
@@ -252,6 +287,11 @@ class RigMarkersNode(Node):
         d.header.stamp = self.get_clock().now().to_msg()
         d.status = [status]
         self._diag_pub.publish(d)
+
+
+    def destroy_node(self) -> None:
+        self._setpoint_tap.destroy()
+        super().destroy_node()
 
 
 def main(args=None) -> int:

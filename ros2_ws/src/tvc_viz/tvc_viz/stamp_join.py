@@ -70,6 +70,11 @@ class StampJoin:
         self.last_released: int | None = None
         self.counts = {'released': 0, 'incomplete': 0, 'repeated': 0, 'dropped_old': 0}
 
+    @property
+    def waiting(self) -> bool:
+        """Whether a set's trigger is held, waiting for a needed part of its stamp."""
+        return bool(self._held[self.trigger])
+
     def add(self, part: str, stamp_ns: int, value: Any) -> list[JoinedSet] | None:
         """Add one part; returns the sets it releases (oldest first), or None for a repeat of the last set.
 
