@@ -278,8 +278,8 @@ def test_lockstep_controller_planner_and_encoders_killed_and_restarted(graph_fac
     moving = np.max(np.abs(spool), axis=1) > AT_NULL
     for name, ev in events.items():
         # The bag's own first moving set after the fail-safe took over: the spools stayed at null
-        # until after the restart.  (The observer's 'recovered' can be later: on a loaded machine it
-        # can fall more than the plant's reliable history, 100 sets, behind and lose sets.)
+        # until after the restart.  (The observer's 'recovered' can be later: a set lost on the way to
+        # it on a loaded machine comes again only at the plant's next heartbeat, seconds later.)
         after_null = t >= ev['first_missed'] + 2 * PERIOD_NS
         recovered = t[after_null & moving][0]
         assert recovered > ev['restarted'], (name, ev, recovered)
