@@ -19,7 +19,7 @@ import pytest
 from tvc_bringup.access_policy import (DIAGNOSTICS, DISCOVERING, LIFECYCLE_SERVICES, NODE_SERVICES,
                                        TOPIC_CONTRACT, graph_variants, policy_xml, profiles)
 from tvc_runtime.authentication import create_keys
-from tvc_runtime.topic_tap import tap_name
+from tvc_runtime.tap_names import node_names
 from tvc_testing.fixtures import spin_until
 
 POLICY = Path(__file__).resolve().parents[1] / 'security' / 'policy.xml'
@@ -135,7 +135,7 @@ def test_every_node_creates_exactly_the_topics_its_profile_allows(node_factory, 
 
         def endpoints():
             # the node's own and its TopicTap's (a node of the same process, so of the same enclave)
-            names = [n for n in (spec.name, tap_name(spec.name)) if n in probe.get_node_names()]
+            names = [n for n in node_names(spec.name) if n in probe.get_node_names()]
             pubs = {t for n in names for t, _ in probe.get_publisher_names_and_types_by_node(n, f'/{NS}')}
             subs = {t for n in names for t, _ in probe.get_subscriber_names_and_types_by_node(n, f'/{NS}')}
             return pubs, subs

@@ -14,3 +14,5 @@ def test_a_short_lock_step_run_without_a_bag_completes(ros_domain, runner, proce
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-3000:]
     assert 'duration reached after 50 steps (0 missed' in out and 'Traceback' not in out, out[-3000:]
+    # set 0 went out when the whole loop was connected, not when the start handshake gave up
+    assert 'starting anyway' not in out, out[-3000:]

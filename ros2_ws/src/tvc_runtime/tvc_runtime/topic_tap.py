@@ -22,10 +22,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-
-def tap_name(owner: str) -> str:
-    """Name of the tap node of node ``owner`` (hidden; its endpoints are the owner's, in its enclave)."""
-    return f'_{owner}_tap'
+from .tap_names import tap_name
 
 
 class TopicTap:

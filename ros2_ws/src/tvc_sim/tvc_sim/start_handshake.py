@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Protocol
 
+from tvc_runtime.tap_names import node_names
 from tvc_sim.sensors import IMU_NAMES
 
 #: The topics of a sensor set (``gimbal/joint_states`` on the gimbaled joint only).
@@ -41,8 +42,12 @@ def node_subscription_pairs(entries: list[str]) -> list[tuple[str, str]]:
 
 
 def subscribes(graph: Graph, node: str, topic: str) -> bool:
-    """Whether ``node`` of the graph's namespace subscribes ``topic`` (relative names resolved there)."""
-    return any(i.node_name == node and i.node_namespace == graph.get_namespace()
+    """Whether ``node`` of the graph's namespace subscribes ``topic`` (relative names resolved there).
+
+    A subscription of the node's :class:`~tvc_runtime.topic_tap.TopicTap` counts as the node's.
+    """
+    names = node_names(node)
+    return any(i.node_name in names and i.node_namespace == graph.get_namespace()
                for i in graph.get_subscriptions_info_by_topic(graph.resolve_topic_name(topic)))
 
 
