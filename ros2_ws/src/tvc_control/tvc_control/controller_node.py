@@ -16,7 +16,7 @@ are scheduled (:mod:`tvc_control.demand_gate`).
 
 The setpoints are read through a :class:`tvc_runtime.topic_tap.TopicTap`, not
 a subscription of their own: they are taken when an attitude arrives, at each
-watchdog check, and every :data:`HOLD_POLL` s while an attitude is held, so a
+watchdog check, and every :data:`tvc_runtime.topic_tap.HOLD_POLL` s while an attitude is held, so a
 step costs the node two executor wakes (the attitude and the /clock tick) in
 lock-step, not three.
 
@@ -57,7 +57,7 @@ from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
 from tvc_runtime.sim_clock import ClockTicks
 from tvc_runtime.stamps import header_seconds
-from tvc_runtime.topic_tap import TopicTap
+from tvc_runtime.topic_tap import HOLD_POLL, TopicTap
 
 from .actuator_targets import ActuatorTargets
 from .demand_gate import STAMP_TOLERANCE, Demand, DemandGate
@@ -66,7 +66,6 @@ from .controllers import GAIN_NAMES, make_controller
 
 _REBUILD = {'load'} | {f'{k}.{g}' for k, gs in GAIN_NAMES.items() for g in gs}
 SETPOINT = 'attitude/setpoint'
-HOLD_POLL = 0.002      # s (wall): how often a held attitude looks for its setpoint
 
 
 
@@ -267,7 +266,6 @@ class ControllerNode(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [status] + self._auth.statuses(self.get_name())
         self._diag_pub.publish(arr)
-
 
     def destroy_node(self) -> None:
         self._setpoint_tap.destroy()

@@ -24,6 +24,10 @@ from rclpy.qos import QoSProfile
 
 from .tap_names import tap_name
 
+#: s (wall): how often a node takes from its tap while an input waits for a tapped message (a
+#: held attitude for its setpoint); short against a period, and only while something waits
+HOLD_POLL = 0.002
+
 
 class TopicTap:
     """Subscriptions of ``owner``'s topics that nothing spins; read with :meth:`take`.

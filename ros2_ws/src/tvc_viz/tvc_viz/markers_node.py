@@ -11,7 +11,7 @@ the scheduling; a re-offered set is answered with the previous picture.
 The setpoints are read through a :class:`tvc_runtime.topic_tap.TopicTap`
 rather than a subscription of their own: taken when a set's trigger (ground
 truth, or attitude) arrives and, while a set waits for its setpoint, every
-:data:`HOLD_POLL` s for at most :data:`HOLD_POLL_LIMIT` s (then the next set
+:data:`tvc_runtime.topic_tap.HOLD_POLL` s for at most :data:`HOLD_POLL_LIMIT` s (then the next set
 releases it, drawn with the newest setpoint, counted incomplete): a lock-step
 step costs the node two executor wakes (its trigger and /clock), not three.
 Messages with a non-finite attitude are counted and dropped.  The array is
@@ -45,7 +45,7 @@ from tvc_model.rotations import matrix_from_quaternion
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
-from tvc_runtime.topic_tap import TopicTap
+from tvc_runtime.topic_tap import HOLD_POLL, TopicTap
 
 from .rig_model import CUBE, CYLINDER, LINE_LIST, SPHERE, TEXT, Primitive, RigModel, RigState
 from .specs import MARKERS, MARKERS_TOPIC
@@ -61,8 +61,7 @@ MARKER_TYPES = {SPHERE: Marker.SPHERE, CYLINDER: Marker.CYLINDER, CUBE: Marker.C
                 LINE_LIST: Marker.LINE_LIST, TEXT: Marker.TEXT_VIEW_FACING}
 NAN2 = np.full(2, math.nan)
 SETPOINT = 'attitude/setpoint'
-HOLD_POLL = 0.002         # s (wall): how often a set waiting for its setpoint looks for it
-HOLD_POLL_LIMIT = 0.25    # s (wall): how long it looks before waiting for the next set's trigger
+HOLD_POLL_LIMIT = 0.25    # s (wall): how long a set looks for its setpoint before waiting for the next trigger
 
 
 def to_marker(p: Primitive, header: Header) -> Marker:
@@ -211,6 +210,7 @@ class RigMarkersNode(Node):
         self._poll_if_waiting()
 
     def _take_setpoints(self) -> None:
+        """Every setpoint arrived since the last take into the join (which may release sets)."""
         for msg, _info in self._setpoint_tap.take(SETPOINT):
             self._add('setpoint', msg)
 
@@ -287,7 +287,6 @@ class RigMarkersNode(Node):
         d.header.stamp = self.get_clock().now().to_msg()
         d.status = [status]
         self._diag_pub.publish(d)
-
 
     def destroy_node(self) -> None:
         self._setpoint_tap.destroy()
