@@ -18,7 +18,7 @@ from sensor_msgs.msg import Imu, JointState
 from tvc_interfaces.msg import ActuatorState, ValveCommand
 from tvc_model.params import load_platform
 from tvc_model.stepper import StepperPlanner
-from tvc_testing.fixtures import ros_env, spin_for, spin_until
+from tvc_testing.fixtures import ros_env, spin_until
 
 from tvc_daq_bridge import protocol as p
 from tvc_sim.daq_emulator import DaqEmulator
@@ -400,7 +400,10 @@ def test_stamps_follow_a_step_of_the_node_clock(tmp_path, node_factory, executor
         delivery = float(np.median(before))       # what this host adds (tens of ms when loaded)
         assert all(-half < a < half for a in before), before
         step[0] = step_ns
-        spin_for(executor, 0.2)
+        last_before_step = stepped.now().nanoseconds - step_ns    # the step's instant on the old timeline
+        # a sample stamped before the step and still on its way (a loaded host was seen to hold one
+        # for 2.3 s) is no age after it; one stamped after it, on either timeline, is
+        assert spin_until(executor, lambda: stamp_ns(got[-1]) > last_before_step, timeout=10.0)
         ages = [age_of_last_sample() for _ in range(10)]
         print(f'sample ages before the step {np.round(before, 4)}, after {np.round(ages, 4)} s')
         # without the fix every age is STEP larger: 0.5 s
