@@ -37,9 +37,10 @@ LIVE = ParamSpec('live_server', (
           'topics served (relative names resolve in the node namespace); empty = every topic of the '
           'namespace and /diagnostics'),
     Param('discovery_period', 1.0, 'how often new topics are looked for', unit='s', lo=0.05, hi=60.0),
-    Param('forward_period', 0.02,
+    Param('forward_period', 0.05,
           'wall time between two forwards of the watched topics\' queued messages (one executor wake '
-          'for all of them; the view lags by at most this)', unit='s', lo=0.005, hi=1.0),
+          'and one write per client for all of them; the view lags by at most this; every message is '
+          'forwarded whatever the period)', unit='s', lo=0.005, hi=1.0),
     Param('message_backlog', 1024, 'outgoing messages buffered per client (the oldest is dropped)',
           lo=1, hi=1000000),
 ))
