@@ -150,12 +150,16 @@ class ControllerNode(Node):
 
     # --- inputs ------------------------------------------------------------
     def _take_setpoints(self) -> None:
-        """Every setpoint arrived since the last take, oldest first; releases a held attitude they answer."""
+        """Every setpoint arrived since the last take, oldest first."""
         for msg, _info in self._setpoint_tap.take(SETPOINT):
-            why = self._gate.on_setpoint(msg)
-            if why:
-                self.counts['rejected_setpoint'] += 1
-                self._warn_setpoint(why)
+            self._on_setpoint(msg)
+
+    def _on_setpoint(self, msg: AttitudeSetpoint) -> None:
+        """One setpoint: kept or counted as rejected; releases a held attitude it answers."""
+        why = self._gate.on_setpoint(msg)
+        if why:
+            self.counts['rejected_setpoint'] += 1
+            self._warn_setpoint(why)
         if self._gate.held_ready():
             self._release()
 
