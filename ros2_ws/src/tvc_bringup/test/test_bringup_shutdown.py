@@ -224,7 +224,12 @@ def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, t
         client = probe.create_client(ChangeState, '/daq_bridge/change_state')
         assert spin_until(executor, client.service_is_ready, timeout=START_WALL)
         future = client.call_async(ChangeState.Request(transition=Transition(id=Transition.TRANSITION_ACTIVE_SHUTDOWN)))
-        assert spin_until(executor, future.done, timeout=30.0) and future.result().success
+        # The reply is the bridge's last message (it serves 1 s more for it), but a reply sent before
+        # the service's reply writer matched this client's reader is lost (DDS discovery, seen on a
+        # loaded machine): the process ending is the transition's outcome, a reply must be a success.
+        assert spin_until(executor, lambda: future.done() or bridge.poll() is not None, timeout=30.0)
+        spin_until(executor, future.done, timeout=2.0)      # a reply comes within the bridge's 1 s drain
+        assert not future.done() or future.result().success
         bridge.wait(timeout=10.0)
         assert bridge.returncode == 0 and 'Traceback' not in ''.join(out), ''.join(out)[-3000:]
         emu.send_signal(signal.SIGINT)

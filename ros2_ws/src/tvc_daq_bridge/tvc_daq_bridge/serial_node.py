@@ -427,8 +427,20 @@ def main(args=None) -> int:
     SIGINT, SIGTERM and the lifecycle ``shutdown`` transition all end the process
     (status 0) through :func:`tvc_runtime.runner.run`, after the null valve command.
     """
-    return run(_start, 'serial', args, done=lambda node: node.finalized,
-               finish=lambda node, drain: node._stop_link())
+    return run(_start, 'serial', args, done=lambda node: node.finalized, finish=_finish)
+
+
+#: s (wall): how long the process still serves after a lifecycle ``shutdown``, so that the
+#: transition's reply, sent as the transition ends, reaches its caller (a reliable writer resends
+#: only while it exists)
+SHUTDOWN_REPLY_DRAIN = 1.0
+
+
+def _finish(node: SerialBridgeNode, drain) -> None:
+    """Null the valves and close the port; after a lifecycle shutdown, let its reply go out first."""
+    node._stop_link()
+    if node.finalized:
+        drain(SHUTDOWN_REPLY_DRAIN)
 
 
 if __name__ == '__main__':
