@@ -38,6 +38,7 @@ from tvc_runtime.runner import run
 
 from .bag_params import RECORDER_SPEC
 from .cli import parse_record_args
+from .log_time import log_time_ns
 from .msgtypes import message_class
 from .qos import profile_from_qos
 from .selection import TopicSelection, fully_qualified
@@ -188,14 +189,7 @@ class BagRecorder(Node):
         self.get_logger().info(f'subscribed to {name} [{type_name}]')
 
     def _record(self, topic: str, data: bytes, info: dict) -> None:
-        # rosbag2's recorder: receive time from the middleware, or the node clock when
-        # it runs on sim time; send time from the middleware.
-        clock = self.get_clock()
-        received = info.get('received_timestamp')
-        if clock.ros_time_is_active or not received:
-            log_time = clock.now().nanoseconds
-        else:
-            log_time = int(received)
+        log_time = log_time_ns(self.get_clock(), info)     # send time from the middleware
         publish_time = int(info.get('source_timestamp') or log_time)
         with self._lock:
             if not self.writer.closed:

@@ -6,8 +6,9 @@ one as a :class:`tvc_viz.live_server.LiveServer` channel.  While a client
 watches a channel, the node reads its topic raw (the serialized CDR bytes, as a
 bag holds them) with a best-effort, volatile QoS (it matches reliable and
 best-effort publishers alike and never makes a publisher wait for it) and
-forwards every message stamped with the node clock (sim time in lock-step, as
-the recorder stamps its bags).  The topics are read through a
+forwards every message with the log time the recorder gives it in a bag
+(:func:`tvc_bags.log_time.log_time_ns`: its receive time, or the node clock in
+sim time).  The topics are read through a
 :class:`tvc_runtime.topic_tap.TopicTap`, drained once every ``forward_period``
 (wall time): one executor wake forwards every topic's messages of the period,
 instead of one wake per message, the viewer seeing them at most a period
@@ -25,6 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from tvc_bags.msgdefs import DefinitionNotFoundError
+from tvc_bags.log_time import log_time_ns
 from tvc_bags.msgtypes import message_class
 from tvc_bags.selection import is_hidden
 from tvc_runtime.parameters import declare_spec
@@ -111,10 +113,10 @@ class LiveServerNode(Node):
 
     def forward(self) -> None:
         """Send every message of the watched topics queued since the last call to the clients."""
-        now = self.get_clock().now().nanoseconds
+        clock = self.get_clock()
         for topic in self.tap.topics:
-            for data, _info in self.tap.take(topic):
-                self.server.log(topic, data, now)
+            for data, info in self.tap.take(topic):
+                self.server.log(topic, data, log_time_ns(clock, info))
                 self.counts['received'] += 1
 
     def destroy_node(self) -> None:
