@@ -2,9 +2,9 @@
 
 import pytest
 
-from tvc_bringup.graph import OFF_LOOP_NICE, GraphOptions, NodeSpec, hardware_graph, simulation_graph
+from tvc_bringup.graph import OFF_LOOP_NICE, VIEWER_PRIORITY, GraphOptions, NodeSpec, hardware_graph, simulation_graph
 from tvc_bringup.launcher import parse_launch_arguments
-from tvc_runtime.priority import NICE_ENV
+from tvc_runtime.priority import IDLE, NICE_ENV
 
 
 def fake_share(package):
@@ -31,16 +31,16 @@ def test_realtime_graph_uses_wall_time():
     assert not any(n.required for n in nodes)
 
 
-@pytest.mark.parametrize('build, args, nice', [(simulation_graph, ['mode:=realtime'], OFF_LOOP_NICE),
-                                               (hardware_graph, [], OFF_LOOP_NICE),
-                                               # lock-step: the markers must keep up with a loop at full speed
-                                               (simulation_graph, ['mode:=lockstep'], 0)])
-def test_only_the_nodes_off_the_loop_run_at_a_lower_priority_in_real_time(build, args, nice):
+@pytest.mark.parametrize('build, args, realtime', [(simulation_graph, ['mode:=realtime'], True),
+                                                   (hardware_graph, [], True),
+                                                   # lock-step: the markers must keep up with a loop at full speed
+                                                   (simulation_graph, ['mode:=lockstep'], False)])
+def test_only_the_nodes_off_the_loop_run_at_a_lower_priority_in_real_time(build, args, realtime):
     nodes = by_name(build(parse_launch_arguments(['live:=true', *args]), fake_share))
-    off_loop = {'rig_markers', 'live_server'}
-    assert off_loop < set(nodes) and 0 < OFF_LOOP_NICE <= 19
+    lower = {'rig_markers': OFF_LOOP_NICE, 'live_server': VIEWER_PRIORITY}
+    assert set(lower) < set(nodes) and 0 < OFF_LOOP_NICE <= 19 and VIEWER_PRIORITY == IDLE
     for name, spec in nodes.items():
-        expected = nice if name in off_loop else 0
+        expected = lower.get(name, 0) if realtime else 0
         assert spec.nice == expected
         assert spec.process_environment().get(NICE_ENV) == (str(expected) if expected else None)
         # the discovery settings stay beside it

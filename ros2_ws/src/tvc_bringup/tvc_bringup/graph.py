@@ -26,7 +26,7 @@ from tvc_estimation.estimator_params import ENCODERS_SPEC, ESTIMATOR_SPEC
 from tvc_model.kinematics import DEFAULT_JOINT
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import DEFAULT_LOAD, load_platform
-from tvc_runtime.priority import NICE_ENV
+from tvc_runtime.priority import IDLE, NICE_ENV
 from tvc_sim.plant_params import plant_spec
 from tvc_viz.specs import LIVE, MARKERS, MARKERS_TOPIC
 
@@ -49,10 +49,14 @@ AUTH_CHOICES = ('hardware', 'on', 'off')
 DEFAULT_KEY_DIR = '~/.config/tvc/keys'
 #: The nodes that sign or verify (given ``auth.key_dir`` when auth is on).
 AUTH_NODES = ('estimator', 'encoders', 'controller', 'planner', 'plant', 'daq_bridge')
-#: Niceness of the processes off the control loop (rig markers, live server; :mod:`tvc_runtime.priority`) in
-#: real time: on two cores they yield to the loop's five nodes, and at 50 Hz still keep up.  Not in lock-step,
+#: Niceness of the rig markers, off the control loop (:mod:`tvc_runtime.priority`) in
+#: real time: on two cores it yields to the loop's five nodes, and at 50 Hz still keeps up.  Not in lock-step,
 #: where the loop runs as fast as the cores allow: there the markers would fall behind and lose sets.
 OFF_LOOP_NICE = 10
+#: Priority of the live server in real time: the idle class (:data:`tvc_runtime.priority.IDLE`), which runs only
+#: on a core the loop leaves free and which the loop's threads preempt at once.  Its lag costs only the view (no
+#: record depends on it); on a saturated machine the view stalls rather than delay the loop.
+VIEWER_PRIORITY = IDLE
 
 
 @dataclass
@@ -68,7 +72,7 @@ class NodeSpec:
     arguments: list[str] = field(default_factory=list)
     required: bool = False   # the graph ends when a required node exits
     environment: dict[str, str | None] = field(default_factory=dict)   # for this process (None: unset)
-    nice: int = 0            # CPU niceness of the process (tvc_runtime.priority's NICE_ENV); 0: the default
+    nice: int | str = 0      # CPU priority of the process (tvc_runtime.priority's NICE_ENV); 0: the default
 
     def process_environment(self) -> dict[str, str | None]:
         """:attr:`environment` plus the niceness, as the process is started with (None: unset)."""
@@ -281,13 +285,15 @@ def recorded_topics(opts: GraphOptions) -> list[str]:
 def view_nodes(opts: GraphOptions, source: str) -> list[NodeSpec]:
     """The rig markers (drawn from ``source``: ``ground_truth`` or ``attitude``) and, when ``live``, the live server."""
     sim_time = {'use_sim_time': opts.mode == 'lockstep'}
-    nice = OFF_LOOP_NICE if opts.mode == 'realtime' else 0
+    realtime = opts.mode == 'realtime'
+    nice = OFF_LOOP_NICE if realtime else 0
     nodes = [NodeSpec('tvc_viz', 'markers', 'rig_markers',
                       {**sim_time, 'joint': opts.joint, 'load': opts.load, 'source': source,
                        # in lock-step each set is drawn with its own setpoint: bags independent of scheduling
                        **({'await_setpoint': True} if opts.mode == 'lockstep' else {})}, nice=nice)]
     if opts.live:
-        nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time), nice=nice))
+        nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time),
+                              nice=VIEWER_PRIORITY if realtime else 0))
     return nodes
 
 

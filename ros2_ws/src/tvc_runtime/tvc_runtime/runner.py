@@ -30,9 +30,10 @@ shutdown path:
   player at the end of its bag, a lifecycle node taken through ``shutdown``):
   ``done(node)`` returning true stops the loop as a signal does.
 * The environment variable :data:`tvc_runtime.priority.NICE_ENV` (an integer 0
-  to 19) lowers the process's CPU priority by that much before rclpy starts,
-  so that the DDS threads inherit it too (:mod:`tvc_runtime.priority`: the
-  graph gives it to the nodes off the control loop).  An invalid value ends
+  to 19, or ``idle``) lowers the process's CPU priority by that much (or to
+  the idle class) before rclpy starts, so that the DDS threads inherit it too
+  (:mod:`tvc_runtime.priority`: the graph gives it to the nodes off the
+  control loop).  An invalid value ends
   the process with status 2, as invalid parameters do.
 """
 
