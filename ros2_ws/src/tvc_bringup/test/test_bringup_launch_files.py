@@ -46,10 +46,12 @@ def test_launcher_options_in_any_order(capsys):
     assert launcher.main(['sim', 'joint:=homokinetic', '--print', 'controller.p.kp:=150000']) == 0
     assert capsys.readouterr().out == first
     assert 'p.kp:=150000.0' in first and 'joint:=homokinetic' in first
-    # the process's environment is part of its command line: the rig markers' lower priority in real time
-    assert launcher.main(['sim', '--print', 'mode:=realtime']) == 0
-    markers = [line for line in capsys.readouterr().out.splitlines() if '__node:=rig_markers' in line]
-    assert len(markers) == 1 and markers[0].startswith('env TVC_NICE=10 '), markers
+    # the process's environment is part of its command line: the view's lower priority in real time
+    assert launcher.main(['sim', '--print', 'mode:=realtime', 'live:=true']) == 0
+    lines = capsys.readouterr().out.splitlines()
+    for node, env in (('rig_markers', 'env TVC_NICE=10 '), ('live_server', 'env TVC_NICE=idle ')):
+        found = [line for line in lines if f'__node:={node}' in line]
+        assert len(found) == 1 and found[0].startswith(env), found
     assert launcher.main(['hardware', 'fluid:=compressible', '--print']) == 2
     assert "unknown launch argument 'fluid' of the hardware graph" in capsys.readouterr().err
 

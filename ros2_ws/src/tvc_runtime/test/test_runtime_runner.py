@@ -114,21 +114,24 @@ def test_an_unknown_executor_exits_2_with_the_reason(ros_domain, processes):
     assert proc.returncode == 2 and "probe: unknown executor 'threads'" in proc.stderr, proc.stderr
 
 
-def _thread_niceness(pid: int) -> set[int]:
-    """The niceness of every thread of process ``pid`` (proc(5): field 19 of each task's stat)."""
-    nice = set()
+def _thread_priorities(pid: int) -> set[tuple[int, int]]:
+    """(niceness, scheduling policy) of every thread of process ``pid`` (proc(5): fields 19 and 41 of its stat)."""
+    out = set()
     for stat in Path(f'/proc/{pid}/task').glob('*/stat'):
-        nice.add(int(stat.read_text().rsplit(')', 1)[1].split()[16]))
-    return nice
+        fields = stat.read_text().rsplit(')', 1)[1].split()
+        out.add((int(fields[16]), int(fields[38])))
+    return out
 
 
-def test_tvc_nice_lowers_every_thread_of_the_node(ros_domain, processes):
+@pytest.mark.parametrize('value, expected', [('7', (min(os.nice(0) + 7, 19), os.SCHED_OTHER)),
+                                             ('idle', (os.nice(0), os.SCHED_IDLE))])
+def test_tvc_nice_lowers_every_thread_of_the_node(ros_domain, processes, value, expected):
     # applied before rclpy starts: the middleware's threads have it too
-    proc = processes.popen([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_NICE='7'),
+    proc = processes.popen([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_NICE=value),
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == 'spinning'
     threads = len(list(Path(f'/proc/{proc.pid}/task').iterdir()))
-    assert threads > 1 and _thread_niceness(proc.pid) == {min(os.nice(0) + 7, 19)}
+    assert threads > 1 and _thread_priorities(proc.pid) == {expected}
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
@@ -137,7 +140,8 @@ def test_tvc_nice_lowers_every_thread_of_the_node(ros_domain, processes):
 def test_an_invalid_niceness_exits_2_with_the_reason(ros_domain, processes):
     proc = processes.run([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_NICE='-5'),
                          capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2 and "probe: TVC_NICE='-5': expected an integer 0 to 19" in proc.stderr, proc.stderr
+    assert proc.returncode == 2, proc.stderr
+    assert "probe: TVC_NICE='-5': expected an integer 0 to 19 or 'idle'" in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize('kind', ['events', 'single'])
