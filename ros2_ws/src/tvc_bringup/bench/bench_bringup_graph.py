@@ -27,7 +27,10 @@ spread over the machine's cores (no step can be shorter, whatever the
 hops); ``*_lockstep_waits_per_step`` and ``*_lockstep_preemptions_per_step``
 the node processes' voluntary and involuntary context switches per step;
 ``*_gc_pause_max`` the longest pass of the cyclic garbage collector in any node
-process during it.
+process during it.  The graph's plant holds its CPU wake-up latency request
+(``cpu_latency``, :mod:`tvc_runtime.cpu_latency`) in every run, and the hop
+is measured under the same request (``graph_cpu_latency_request_held``: 0
+when this user may not open the device, for the hop and the graph alike).
 
 Real time: the latency and jitter figures are the graph's steady state, the
 arrivals after :data:`REALTIME_WARM_UP` s; the first seconds are printed apart
@@ -52,10 +55,11 @@ from rclpy.context import Context
 
 from tvc_bringup import process_stats
 from tvc_bringup.ament import share_directory
-from tvc_bringup.graph import SOURCE_INPUT, NodeSpec, simulation_graph
+from tvc_bringup.graph import CPU_LATENCY_US, SOURCE_INPUT, NodeSpec, simulation_graph
 from tvc_bringup.latency_probe_node import LatencyProbe
 from tvc_bringup.launcher import Graph, parse_launch_arguments
 from tvc_runtime import callback_stats
+from tvc_runtime.cpu_latency import CpuLatencyRequest
 from tvc_runtime.runner import make_executor
 from tvc_testing.fixtures import next_domain_id
 
@@ -210,7 +214,10 @@ def report(prefix, composed, hop_p50):
 
 
 def main():
-    hop = hop_floor.report()
+    # the hop floor in the graph's conditions: its plant holds this request through every run below
+    with CpuLatencyRequest(CPU_LATENCY_US) as request:
+        print(f'graph_cpu_latency_request_held: {int(request.held)} bool', flush=True)
+        hop = hop_floor.report()
     report('graph', composed=False, hop_p50=hop['rclpy_hop'])
     report('graph_composed', composed=True, hop_p50=hop['rclpy_hop_inprocess'])
 

@@ -2,8 +2,10 @@
 
 import pytest
 
-from tvc_bringup.graph import OFF_LOOP_NICE, VIEWER_PRIORITY, GraphOptions, NodeSpec, hardware_graph, simulation_graph
+from tvc_bringup.graph import (CPU_LATENCY_US, OFF_LOOP_NICE, VIEWER_PRIORITY, GraphOptions, NodeSpec, hardware_graph,
+                              simulation_graph)
 from tvc_bringup.launcher import parse_launch_arguments
+from tvc_runtime.cpu_latency import CPU_LATENCY_ENV
 from tvc_runtime.priority import IDLE, NICE_ENV
 
 
@@ -45,6 +47,22 @@ def test_only_the_nodes_off_the_loop_run_at_a_lower_priority_in_real_time(build,
         assert spec.process_environment().get(NICE_ENV) == (str(expected) if expected else None)
         # the discovery settings stay beside it
         assert spec.environment.items() <= spec.process_environment().items()
+
+
+@pytest.mark.parametrize('build, args, pacer', [(simulation_graph, ['mode:=realtime'], 'plant'),
+                                                (simulation_graph, ['mode:=lockstep'], 'plant'),
+                                                (hardware_graph, [], 'daq_bridge')])
+def test_the_node_that_paces_the_loop_holds_the_cpu_latency_request_unless_off(build, args, pacer):
+    for latency, expected in (([], CPU_LATENCY_US), (['cpu_latency:=off'], None)):
+        nodes = by_name(build(parse_launch_arguments(['live:=true', 'record:=true', 'bag:=/tmp/b', *args,
+                                                      *latency]), fake_share))
+        for name, spec in nodes.items():
+            want = expected if name == pacer else None
+            assert spec.cpu_latency_us == want, name
+            assert spec.process_environment().get(CPU_LATENCY_ENV) == (None if want is None else str(want))
+    assert CPU_LATENCY_US == 0
+    with pytest.raises(ValueError, match="cpu_latency='fast'"):
+        parse_launch_arguments(['cpu_latency:=fast'])
 
 
 def test_hardware_graph_swaps_plant_for_bridge():

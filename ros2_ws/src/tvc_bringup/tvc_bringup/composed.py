@@ -41,7 +41,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from tvc_runtime import callback_stats
 from tvc_runtime.runner import (EXECUTOR_ENV, EXECUTORS, INVALID_PARAMETERS, StopRequest, executor_kind,
-                                wait_acknowledged)
+                                hold_cpu_latency, wait_acknowledged)
 
 from .ament import share_directory
 from .graph import NodeSpec, simulation_graph
@@ -122,7 +122,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         context.try_shutdown()
         others.shutdown()
         return INVALID_PARAMETERS
-    plant = next(n for n, s in zip(nodes, specs) if s.executable == 'plant')
+    plant, plant_spec = next((n, s) for n, s in zip(nodes, specs) if s.executable == 'plant')
+    # the process holds what the plant's own process would (the graph's cpu_latency)
+    latency = None if plant_spec.cpu_latency_us is None else hold_cpu_latency(plant, plant_spec.cpu_latency_us)
     stats = [callback_stats.instrument(node) for node in nodes]
     executor = executor_class(context=context)
     for node in nodes:
@@ -146,6 +148,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         stop.ignore_further()
         for s in stats:
             callback_stats.finish(s)
+        if latency is not None:
+            latency.release()
     return 0
 
 

@@ -26,6 +26,7 @@ from tvc_estimation.estimator_params import ENCODERS_SPEC, ESTIMATOR_SPEC
 from tvc_model.kinematics import DEFAULT_JOINT
 from tvc_model.param_spec import Param, ParamSpec
 from tvc_model.params import DEFAULT_LOAD, load_platform
+from tvc_runtime.cpu_latency import CPU_LATENCY_ENV
 from tvc_runtime.priority import IDLE, NICE_ENV
 from tvc_sim.plant_params import plant_spec
 from tvc_viz.specs import LIVE, MARKERS, MARKERS_TOPIC
@@ -57,6 +58,10 @@ OFF_LOOP_NICE = 10
 #: on a core the loop leaves free and which the loop's threads preempt at once.  Its lag costs only the view (no
 #: record depends on it); on a saturated machine the view stalls rather than delay the loop.
 VIEWER_PRIORITY = IDLE
+#: ``cpu_latency``: hold a CPU wake-up latency request while the graph runs (on) or not (off).
+CPU_LATENCY_CHOICES = ('on', 'off')
+#: The bound requested, us (:mod:`tvc_runtime.cpu_latency`): 0, cores that poll instead of sleeping.
+CPU_LATENCY_US = 0
 
 
 @dataclass
@@ -73,10 +78,12 @@ class NodeSpec:
     required: bool = False   # the graph ends when a required node exits
     environment: dict[str, str | None] = field(default_factory=dict)   # for this process (None: unset)
     nice: int | str = 0      # CPU priority of the process (tvc_runtime.priority's NICE_ENV); 0: the default
+    cpu_latency_us: int | None = None   # the CPU latency request the process holds (CPU_LATENCY_ENV); None: none
 
     def process_environment(self) -> dict[str, str | None]:
-        """:attr:`environment` plus the niceness, as the process is started with (None: unset)."""
-        return {**self.environment, **({NICE_ENV: str(self.nice)} if self.nice else {})}
+        """:attr:`environment` plus the priority and latency request, as the process is started with (None: unset)."""
+        return {**self.environment, **({NICE_ENV: str(self.nice)} if self.nice else {}),
+                **({CPU_LATENCY_ENV: str(self.cpu_latency_us)} if self.cpu_latency_us is not None else {})}
 
     def enclave(self, namespace: str) -> str:
         """The node's SROS2 enclave, ``/<namespace>/<name>`` (security/policy.xml; ignored without security)."""
@@ -137,6 +144,7 @@ class GraphOptions:
     config_dir: str = ''           # directory of per-node YAML files ('' = packaged)
     auth: str = AUTH_CHOICES[0]    # which graphs sign and verify (AUTH_CHOICES)
     key_dir: str = DEFAULT_KEY_DIR  # the graph's keys, when auth is on
+    cpu_latency: str = CPU_LATENCY_CHOICES[0]   # the loop's pacing node holds a CPU wake-up latency request
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)   # node name -> parameter overrides
 
     def validate(self) -> None:
@@ -211,6 +219,9 @@ ARGUMENTS = {a.name: a for a in [
     _argument('auth', 'authenticated attitude, valves/demand and valves/command (HMAC-SHA256 tags, '
               'README): in the hardware graph only, in every graph, or off', choices=AUTH_CHOICES),
     _argument('key_dir', 'directory of the keys when auth is on (tools/ros2run tvc_bringup keys create DIR)'),
+    _argument('cpu_latency', f'the node that paces the loop (plant, serial bridge) holds a PM QoS request that '
+              f'every core wake within {CPU_LATENCY_US} us (/dev/cpu_dma_latency, as cyclictest does: faster '
+              'wake-ups, more power; needs the right to open it, README)', choices=CPU_LATENCY_CHOICES),
 ]}
 
 
@@ -304,6 +315,11 @@ def recorder_node(opts: GraphOptions) -> list[NodeSpec]:
                      arguments=['-a', '-o', opts.bag])]
 
 
+def _latency_request(opts: GraphOptions) -> int | None:
+    """The CPU latency request of the loop's pacing node, us (None: ``cpu_latency=off``)."""
+    return CPU_LATENCY_US if opts.cpu_latency == 'on' else None
+
+
 def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
     """Plant simulator plus the control graph.
 
@@ -318,7 +334,8 @@ def simulation_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
     plant = NodeSpec('tvc_sim', 'plant', 'plant',
                      {'joint': opts.joint, 'load': opts.load, 'fluid': opts.fluid, 'seed': opts.seed,
                       'mode': opts.mode, 'duration': float(opts.duration)},
-                     _config(opts, 'tvc_sim', 'plant', share), required=opts.duration > 0)
+                     _config(opts, 'tvc_sim', 'plant', share), required=opts.duration > 0,
+                     cpu_latency_us=_latency_request(opts))
     # The recorder starts first so that it has discovered the topics before step 0.
     others = recorder_node(opts) + control_nodes(opts, share) + view_nodes(opts, 'ground_truth')
     if opts.mode == 'lockstep':
@@ -350,7 +367,8 @@ def hardware_graph(opts: GraphOptions, share: callable) -> list[NodeSpec]:
     opts.validate()
     opts.mode = 'realtime'
     bridge = NodeSpec('tvc_daq_bridge', 'serial', 'daq_bridge', {'port': opts.port},
-                      _config(opts, 'tvc_daq_bridge', 'serial', share), required=True)
+                      _config(opts, 'tvc_daq_bridge', 'serial', share), required=True,
+                      cpu_latency_us=_latency_request(opts))
     nodes = recorder_node(opts) + control_nodes(opts, share) + view_nodes(opts, 'attitude') + [bridge]
     for n in nodes:                 # the whole graph discovers alike (localhost unless opted in)
         n.environment.update(discovery_environment(opts, share))

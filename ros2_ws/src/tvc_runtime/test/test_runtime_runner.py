@@ -12,6 +12,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import UInt32
 
 from tvc_runtime import callback_stats
+from tvc_runtime.cpu_latency import DEVICE
 from tvc_runtime.runner import wait_acknowledged
 from tvc_testing.fixtures import ros_env, spin_until
 
@@ -135,6 +136,36 @@ def test_tvc_nice_lowers_every_thread_of_the_node(ros_domain, processes, value, 
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
+
+
+def _holds(pid: int, path: str) -> bool:
+    """Whether process ``pid`` has ``path`` open."""
+    fds = Path(f'/proc/{pid}/fd')
+    return any(os.readlink(fd) == path for fd in fds.iterdir() if fd.is_symlink())
+
+
+def test_tvc_cpu_latency_holds_the_request_from_the_node_start_to_its_end(ros_domain, processes):
+    proc = processes.popen([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_CPU_LATENCY='0'),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == 'spinning'
+    permitted = os.access(DEVICE, os.W_OK)
+    deadline = time.monotonic() + 30
+    while permitted and not _holds(proc.pid, str(DEVICE)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _holds(proc.pid, str(DEVICE)) == permitted
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    # the node says which: held, or not and why (the loop still runs)
+    assert ('holding a CPU wake-up latency request of 0 us' in err) == permitted, err
+    assert ('no CPU wake-up latency request' in err) != permitted, err
+
+
+def test_an_invalid_cpu_latency_exits_2_with_the_reason(ros_domain, processes):
+    proc = processes.run([sys.executable, '-c', NODE], env=dict(ros_env(ros_domain), TVC_CPU_LATENCY='fast'),
+                         capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert "probe: TVC_CPU_LATENCY='fast': expected an integer 0 to 1000000 (us)" in proc.stderr, proc.stderr
 
 
 def test_an_invalid_niceness_exits_2_with_the_reason(ros_domain, processes):

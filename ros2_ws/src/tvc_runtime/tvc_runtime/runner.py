@@ -35,6 +35,11 @@ shutdown path:
   (:mod:`tvc_runtime.priority`: the graph gives it to the nodes off the
   control loop).  An invalid value ends
   the process with status 2, as invalid parameters do.
+* The environment variable :data:`tvc_runtime.cpu_latency.CPU_LATENCY_ENV`
+  (an integer, us) makes the process hold a CPU wake-up latency request
+  (:mod:`tvc_runtime.cpu_latency`) from the node's start to its end: the graph
+  gives it to the node that paces the loop.  The node logs whether it holds
+  it; an invalid value ends the process with status 2.
 """
 
 from __future__ import annotations
@@ -53,7 +58,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from . import callback_stats, priority
+from . import callback_stats, cpu_latency, priority
 
 INVALID_PARAMETERS = 2     # exit status, the same as the other TVC commands give for bad input
 POLL = 0.05                # s between two looks at the stop flag (and at ``done``)
@@ -204,6 +209,7 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
     try:
         kind = executor_kind(executor)
         nice = priority.niceness()
+        latency_us = cpu_latency.requested_us()
     except ValueError as exc:
         print(f'{name}: {exc}', file=sys.stderr, flush=True)
         return INVALID_PARAMETERS
@@ -218,6 +224,7 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
         rclpy.try_shutdown()
         stop.ignore_further()
         return INVALID_PARAMETERS
+    latency = None if latency_us is None else hold_cpu_latency(node, latency_us)
     stats = callback_stats.instrument(node)
     executor = make_executor(kind)
     executor.add_node(node)
@@ -237,4 +244,17 @@ def run(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = N
             rclpy.try_shutdown()
             stop.ignore_further()
             callback_stats.finish(stats)
+            if latency is not None:
+                latency.release()
     return 0
+
+
+def hold_cpu_latency(node: Node, us: int) -> cpu_latency.CpuLatencyRequest:
+    """Hold the CPU latency request of ``us`` us for ``node``'s process; log whether it is held."""
+    request = cpu_latency.CpuLatencyRequest(us)
+    if request.held:
+        node.get_logger().info(f'holding a CPU wake-up latency request of {us} us ({request.device})')
+    else:
+        node.get_logger().warning(f'no CPU wake-up latency request ({request.reason}): the loop runs with '
+                                  'slower wake-ups (README: real-time set-up)')
+    return request
