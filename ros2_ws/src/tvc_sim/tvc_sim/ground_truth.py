@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from tvc_interfaces.msg import GroundTruth
 
-from tvc_sim.cdr_template import CdrTemplate
+from tvc_runtime.cdr_template import CdrTemplate
 
 _PAIRS = ('actuator_length', 'actuator_velocity', 'actuator_force', 'friction_force', 'spool_angle',
           'pressure_a', 'pressure_b', 'at_end_stop')
@@ -22,7 +22,7 @@ class GroundTruthMessages:
     """Serialises ``sim/ground_truth`` from plant states into one message template.
 
     The constant fields (frame ids, the source) are set once; each state's
-    numbers are written into the serialised form (:class:`tvc_sim.cdr_template.CdrTemplate`),
+    numbers are written into the serialised form (:class:`tvc_runtime.cdr_template.CdrTemplate`),
     which a publisher sends as it is.
 
     Parameters

@@ -2,7 +2,7 @@
 
 The messages are :class:`tvc_runtime.hardware_messages.HardwareMessages`'
 (frames, names, covariances: the serial bridge publishes the same), each
-serialised once into a :class:`tvc_sim.cdr_template.CdrTemplate`; a set's
+serialised once into a :class:`tvc_runtime.cdr_template.CdrTemplate`; a set's
 numbers are written into those bytes, which the publishers send as they are.
 """
 
@@ -12,7 +12,7 @@ from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
 from tvc_runtime import hardware_messages as hw
-from tvc_sim.cdr_template import CdrTemplate
+from tvc_runtime.cdr_template import CdrTemplate
 
 _STAMP = ('header.stamp.sec', 'header.stamp.nanosec')
 _PAIR = ('[0]', '[1]')

@@ -7,6 +7,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message, serialize_message
 from visualization_msgs.msg import Marker, MarkerArray
 
 from tvc_interfaces.msg import ActuatorState, Attitude, AttitudeSetpoint, GroundTruth
@@ -14,7 +15,7 @@ from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_model.rotations import quaternion_from_matrix
 from tvc_testing.fixtures import spin_until
-from tvc_viz.markers_node import RELIABLE, RigMarkerArray, RigMarkersNode, to_marker
+from tvc_viz.markers_node import RELIABLE, TEMPLATES_MAX, RigMarkerArray, RigMarkersNode, to_marker
 from tvc_viz.rig_model import RigModel, RigState, axis_of
 from tvc_viz.specs import MARKERS_TOPIC
 
@@ -131,12 +132,14 @@ def test_attitude_source_pairs_the_actuator_state_of_the_same_stamp(node_factory
     assert not any(m.ns == 'setpoint' for m in got[0].markers)
 
 
-def test_array_updated_in_place_equals_the_array_built_afresh():
-    """Along a run whose setpoint comes and goes, the updated array equals every primitive converted anew."""
+def test_array_updated_in_place_and_its_bytes_equal_the_array_built_afresh():
+    """Along a run whose setpoint comes and goes and whose spool texts change length, the updated array
+    and the bytes written into its templates both equal every primitive converted anew."""
     model = RigModel(PLATFORM, 'gimbaled', 'load1', 'pressure')
     markers = RigMarkerArray(model.static_primitives(), 'base_link')
+    written = RigMarkerArray(model.static_primitives(), 'base_link')
     rng = np.random.default_rng(3)
-    for k in range(12):
+    for k in range(40):
         n2 = lambda scale: rng.uniform(-scale, scale, 2)        # noqa: E731
         spool = n2(0.3) if k % 4 else np.full(2, math.nan)
         state = RigState(n2(0.2), n2(900.0), n2(1.5e6), n2(1.5e6), spool,
@@ -145,3 +148,7 @@ def test_array_updated_in_place_equals_the_array_built_afresh():
         header = st.__class__(frame_id='base_link', stamp=st.stamp)
         fresh = MarkerArray(markers=[to_marker(p, header) for p in model.primitives(state)])
         assert markers.update(model.moving_primitives(state), st.stamp) == fresh
+        # against what rclpy sends for the fresh array (float32 colours rounded)
+        sent = deserialize_message(serialize_message(fresh), MarkerArray)
+        assert deserialize_message(written.serialized(model.moving_primitives(state), st.stamp), MarkerArray) == sent
+    assert 3 <= len(written._templates) <= TEMPLATES_MAX      # texts of 3 lengths or more, setpoint on and off

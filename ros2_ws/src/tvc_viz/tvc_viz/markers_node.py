@@ -15,9 +15,11 @@ truth, or attitude) arrives and, while a set waits for its setpoint, every
 releases it, drawn with the newest setpoint, counted incomplete): a lock-step
 step costs the node two executor wakes (its trigger and /clock), not three.
 Messages with a non-finite attitude are counted and dropped.  The array is
-built once (:class:`RigMarkerArray`): each set sets only the moving markers'
-poses, scales, colours, points and texts again, in place, and every array
-still holds the whole rig, so a bag opened at any instant draws all of it.
+built once (:class:`RigMarkerArray`) and serialised into a
+:class:`tvc_runtime.cdr_template.CdrTemplate`: each set writes only the
+numbers and texts of the moving markers into the CDR bytes, which are
+published as they are, and every array still holds the whole rig, so a bag
+opened at any instant draws all of it.
 
 With a full ROS installation one would rather broadcast ``base_link ->
 table_link`` on ``/tf`` (tf2_ros) and draw the table in ``table_link``; the
@@ -35,6 +37,7 @@ from geometry_msgs.msg import Point
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rclpy.time import Time
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
@@ -42,6 +45,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from tvc_interfaces.msg import ActuatorState, Attitude, AttitudeSetpoint, GroundTruth
 from tvc_model.params import load_platform
 from tvc_model.rotations import matrix_from_quaternion
+from tvc_runtime.cdr_template import CdrTemplate
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
@@ -62,6 +66,7 @@ MARKER_TYPES = {SPHERE: Marker.SPHERE, CYLINDER: Marker.CYLINDER, CUBE: Marker.C
 NAN2 = np.full(2, math.nan)
 SETPOINT = 'attitude/setpoint'
 HOLD_POLL_LIMIT = 0.25    # s (wall): how long a set looks for its setpoint before waiting for the next trigger
+TEMPLATES_MAX = 64        # array layouts kept (texts of other lengths, the setpoint table on or off); then no more
 
 
 def to_marker(p: Primitive, header: Header) -> Marker:
@@ -116,6 +121,7 @@ class RigMarkerArray:
         self._static = [to_marker(p, self.header) for p in static]
         self._moving: dict[tuple[str, int], Marker] = {}
         self._keys: tuple[tuple[str, int], ...] | None = None
+        self._templates: dict[tuple, CdrTemplate] = {}
 
     def update(self, moving: list[Primitive], stamp) -> MarkerArray:
         """The array for one set: ``moving`` (in order) after the static markers, stamped ``stamp``."""
@@ -134,6 +140,44 @@ class RigMarkerArray:
             self._keys = keys
             self.array.markers = self._static + [self._moving[k] for k in keys]
         return self.array
+
+    def serialized(self, moving: list[Primitive], stamp) -> bytes:
+        """The CDR bytes of :meth:`update` ``(moving, stamp)``, written into a template of its layout.
+
+        rclpy converts a ``MarkerArray`` field by field (about 0.3 ms for the rig's 14
+        markers); only the numbers and texts of the moving markers change from set to
+        set, so the array is serialised once per layout (the moving markers, their
+        numbers of points and the UTF-8 lengths of their texts) and each set writes
+        its values in place (:class:`tvc_runtime.cdr_template.CdrTemplate`, which
+        checks the layout field for field when it is made).  Past
+        :data:`TEMPLATES_MAX` layouts an array is serialised by rclpy.
+        """
+        layout = tuple((p.ns, p.id, len(p.points), len(p.text.encode())) for p in moving)
+        template = self._templates.get(layout)
+        if template is None:
+            msg = self.update(moving, stamp)
+            if len(self._templates) >= TEMPLATES_MAX:
+                return serialize_message(msg)
+            template = self._templates[layout] = CdrTemplate(msg, self._dynamic(moving))
+        values = [stamp.sec, stamp.nanosec] * len(self._static)
+        for p in moving:
+            values += (stamp.sec, stamp.nanosec, *p.position.tolist(), *p.orientation.tolist(), *p.scale.tolist(),
+                       *(float(v) for v in p.color), *p.points.ravel().tolist(), p.text)
+        return template(*values)
+
+    def _dynamic(self, moving: list[Primitive]) -> list[str]:
+        """Paths of the fields :meth:`serialized` writes: every stamp, the moving markers' numbers and texts."""
+        paths = []
+        for j in range(len(self._static) + len(moving)):
+            paths += [f'markers[{j}].header.stamp.sec', f'markers[{j}].header.stamp.nanosec']
+            if j < len(self._static):
+                continue
+            m, p = f'markers[{j}].', moving[j - len(self._static)]
+            paths += [m + f for f in ('pose.position.x', 'pose.position.y', 'pose.position.z', 'pose.orientation.x',
+                                      'pose.orientation.y', 'pose.orientation.z', 'pose.orientation.w', 'scale.x',
+                                      'scale.y', 'scale.z', 'color.r', 'color.g', 'color.b', 'color.a')]
+            paths += [f'{m}points[{k}].{c}' for k in range(len(p.points)) for c in 'xyz'] + [m + 'text']
+        return paths
 
 
 class RigMarkersNode(Node):
@@ -163,7 +207,7 @@ class RigMarkersNode(Node):
         parts = ['truth'] if self.source == 'ground_truth' else ['attitude', 'actuators']
         needed = parts[1:] + (['setpoint'] if v['await_setpoint'] else [])
         self._join = StampJoin(parts + ['setpoint'], needed)
-        self._last: MarkerArray | None = None
+        self._last: bytes | None = None       # the last array published, serialised
         self._last_ns: int | None = None
         self._period_ns = round(platform.daq.period * 1e9)
         self.counts = {'published': 0, 'rejected_non_finite': 0, 'skipped_sets': 0}
@@ -264,7 +308,7 @@ class RigMarkersNode(Node):
 
     def _publish(self, parts: dict) -> None:
         state, stamp = self.state(parts)
-        self._last = self._markers.update(self.model.moving_primitives(state), stamp)
+        self._last = self._markers.serialized(self.model.moving_primitives(state), stamp)
         self._pub.publish(self._last)
         self.counts['published'] += 1
 

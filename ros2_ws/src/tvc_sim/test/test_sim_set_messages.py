@@ -1,9 +1,8 @@
-"""CdrTemplate (tvc_sim.cdr_template) against rclpy's own serialisation of the same messages."""
+"""The plant's messages from CdrTemplates (tvc_sim.set_messages, ground_truth) against rclpy's own serialisation."""
 
 import math
 
 import numpy as np
-import pytest
 from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
@@ -13,7 +12,6 @@ from tvc_interfaces.msg import ActuatorState, GroundTruth
 from tvc_bags.cdr import encode
 from tvc_model.params import load_platform
 from tvc_runtime import hardware_messages as hw
-from tvc_sim.cdr_template import CdrTemplate
 from tvc_sim.ground_truth import GroundTruthMessages
 from tvc_sim.plant_model import PlantModel
 from tvc_sim.set_messages import SetMessages
@@ -63,23 +61,6 @@ def test_ground_truth_bytes_carry_every_state_field():
     assert (g.base_moment_z, g.potential_energy, g.attitude.spin_rate) == (
         s.base_moment_z, s.potential_energy, s.spin_rate)
     assert g.rotation_vector.z == 0.0
-
-
-def test_a_longer_string_moves_the_fields_after_it():
-    """The layout follows the template's own strings and sequence lengths."""
-    m = JointState(name=['a' * 13, 'b'], position=[0.0, 0.0, 0.0], velocity=[0.0])
-    m.header.frame_id = 'x' * 7
-    t = CdrTemplate(m, ('header.stamp.nanosec', 'position[2]', 'velocity[0]'))
-    back = deserialize_message(t(9, 2.5, -4.0), JointState)
-    assert (back.header.stamp.nanosec, list(back.position), list(back.velocity)) == (9, [0.0, 0.0, 2.5], [-4.0])
-    assert back.name == ['a' * 13, 'b'] and back.header.frame_id == 'x' * 7
-
-
-@pytest.mark.parametrize('dynamic', [('header.frame_id',), ('position[5]',), ('nosuch',),
-                                     ('position[1]', 'header.stamp.sec')])
-def test_fields_that_are_not_primitive_or_out_of_order_are_refused(dynamic):
-    with pytest.raises(ValueError):
-        CdrTemplate(JointState(position=[0.0, 0.0]), dynamic)
 
 
 def test_the_plant_publishes_exactly_the_cdr_payload():

@@ -3,15 +3,18 @@
 ``Publisher.publish`` converts a Python message into its C struct and
 serialises it on every call (about 6 us for an ``Imu``, 13 us for the ground
 truth), while publishing bytes hands them to the middleware as they are
-(about 2 us).  For a message whose strings and sequence lengths never change
-(frame ids, joint names, covariances), only its numbers move from one sample
-to the next, each at a fixed place of the serialised form.
+(about 2 us).  For a message whose sequence lengths and string lengths never
+change (frame ids, joint names, covariances), only its numbers (and the
+characters of its strings) move from one sample to the next, each at a fixed
+place of the serialised form.
 :class:`CdrTemplate` serialises such a message once, finds where each field
 lies by the CDR rules (XCDR1, the encoding ROS 2 uses: every primitive
 aligned to its size from the start of the payload, after the 4-byte
 encapsulation header; strings and sequences a uint32 length, then the
 elements; arrays and nested messages inline), and writes the numbers of each
-new sample there with ``struct``.  The layout is checked once at
+new sample there with ``struct``; a dynamic string keeps the template's length
+(in UTF-8 bytes), and a value of another length is refused (ValueError): the
+caller needs another template for it.  The layout is checked once at
 construction: a test pattern written this way must deserialise field for
 field to itself and leave every other field as it was.
 """
@@ -28,6 +31,7 @@ _CODES = {'double': 'd', 'float': 'f', 'int8': 'b', 'uint8': 'B', 'octet': 'B', 
           'boolean': '?', 'int16': 'h', 'uint16': 'H', 'int32': 'i', 'uint32': 'I', 'int64': 'q',
           'uint64': 'Q'}
 _HEADER = 4                 # encapsulation header before the payload
+_FLOAT32 = struct.Struct('<f')
 _LITTLE_ENDIAN_CDR = b'\x00\x01'
 
 
@@ -58,9 +62,11 @@ class _Layout:
             return pos + size
         if typ == 'string' or typ.startswith('string<='):
             pos = _align(pos, 4)
-            size = 4 + len(value.encode()) + 1
-            self.spans.append((pos, size))
-            return pos + size
+            n = len(value.encode())
+            self.spans.append((pos, 4))                       # the length, fixed
+            self.leaves[path] = (pos + 4, f'{n}s')            # the characters, after it
+            self.spans.append((pos + 4, n + 1))               # (and the NUL)
+            return pos + 4 + n + 1
         if typ.startswith('sequence<'):
             element = typ[len('sequence<'):-1].split(',')[0].strip()
             pos = _align(pos, 4)
@@ -84,13 +90,13 @@ class CdrTemplate:
         A message instance with every constant field set (frame ids, names,
         covariances); its strings and sequence lengths are the template's.
     dynamic : sequence of str
-        Paths of the primitive fields that change (``'header.stamp.sec'``,
-        ``'position[1]'``), in the message's field order.
+        Paths of the primitive or string fields that change (``'header.stamp.sec'``,
+        ``'position[1]'``, ``'markers[3].text'``), in the message's field order.
 
     Raises
     ------
     ValueError
-        A path that is not a primitive field of ``msg``, or paths out of order.
+        A path that is not a primitive or string field of ``msg``, or paths out of order.
     RuntimeError
         The serialised form is not little-endian CDR, or the layout check fails.
     """
@@ -104,7 +110,7 @@ class CdrTemplate:
             raise RuntimeError(f'{self._type.__name__}: serialised form is not the expected little-endian CDR')
         missing = [p for p in dynamic if p not in layout.leaves]
         if missing:
-            raise ValueError(f'{self._type.__name__}: not primitive fields: {missing}')
+            raise ValueError(f'{self._type.__name__}: not primitive or string fields: {missing}')
         offsets = [layout.leaves[p][0] for p in dynamic]
         if offsets != sorted(offsets) or len(set(offsets)) != len(offsets):
             raise ValueError(f'{self._type.__name__}: dynamic fields not in the message order')
@@ -112,6 +118,9 @@ class CdrTemplate:
         # would not send, and that a reader checking the length, such as rosbags, refuses)
         self._buffer = bytearray(data[:_HEADER + layout.end])
         self._runs = self._group(dynamic, layout)
+        # (index among the values, UTF-8 length) of each dynamic string
+        self._strings = [(k, int(layout.leaves[p][1][:-1])) for k, p in enumerate(dynamic)
+                         if layout.leaves[p][1].endswith('s')]
         self.size = len(dynamic)
         self._check(dynamic, layout)
 
@@ -138,7 +147,20 @@ class CdrTemplate:
         return runs
 
     def __call__(self, *values) -> bytes:
-        """The serialised message with ``values`` (one per dynamic field, in order) written in."""
+        """The serialised message with ``values`` (one per dynamic field, in order) written in.
+
+        Raises
+        ------
+        ValueError
+            A string value whose UTF-8 length is not the template's.
+        """
+        if self._strings:
+            values = list(values)
+            for k, n in self._strings:
+                text = values[k].encode()
+                if len(text) != n:
+                    raise ValueError(f'{self._type.__name__}: string {values[k]!r} is not {n} bytes long')
+                values[k] = text
         buf = self._buffer
         for st, offset, first, end in self._runs:
             st.pack_into(buf, offset, *values[first:end])
@@ -149,10 +171,14 @@ class CdrTemplate:
         pattern = []
         for k, path in enumerate(dynamic):
             code = layout.leaves[path][1]
-            pattern.append(k % 2 == 0 if code == '?' else 1000.25 + k if code in 'df' else k + 1)
+            pattern.append(k % 2 == 0 if code == '?' else 1000.25 + k if code in 'df' else
+                           chr(ord('a') + k % 26) * int(code[:-1]) if code.endswith('s') else k + 1)
         back = deserialize_message(self(*pattern), self._type)
-        for path in layout.leaves:
-            want = pattern[dynamic.index(path)] if path in dynamic else _get(self._msg, path)
+        index = {path: k for k, path in enumerate(dynamic)}
+        for path, (_, code) in layout.leaves.items():
+            want = pattern[index[path]] if path in index else _get(self._msg, path)
+            if code == 'f':                 # a Python float held for a float32 field goes out rounded
+                want = _FLOAT32.unpack(_FLOAT32.pack(want))[0]
             got = _get(back, path)
             if got != want and not (want != want and got != got):      # NaN equals NaN here
                 raise RuntimeError(f'{self._type.__name__}: CDR layout check failed at {path}: '
