@@ -110,18 +110,20 @@ def cylinder_between(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
     The orientation is the shortest rotation of the local z axis onto ``b - a``.
     """
-    d = np.asarray(b, float) - np.asarray(a, float)
-    length = float(np.linalg.norm(d))
-    centre = 0.5 * (np.asarray(a, float) + np.asarray(b, float))
+    # in floats: numpy's overhead on 3-vectors is most of the cost here (four calls a set)
+    (ax, ay, az), (bx, by, bz) = np.asarray(a, float).tolist(), np.asarray(b, float).tolist()
+    dx, dy, dz = bx - ax, by - ay, bz - az
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    centre = np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)])
     if length == 0.0:
         return centre, np.array([0.0, 0.0, 0.0, 1.0]), 0.0
-    u = d / length
+    ux, uy, uz = dx / length, dy / length, dz / length
     # the half-way rotation from z to u: q = (z x u, 1 + z.u) normalised
-    w = 1.0 + u[2]
+    w = 1.0 + uz
     if w < 1e-12:        # u = -z: half a turn about x
         return centre, np.array([1.0, 0.0, 0.0, 0.0]), length
-    q = np.array([-u[1], u[0], 0.0, w])
-    return centre, q / np.linalg.norm(q), length
+    n = math.sqrt(uy * uy + ux * ux + w * w)
+    return centre, np.array([-uy / n, ux / n, 0.0, w / n]), length
 
 
 def axis_of(orientation: np.ndarray) -> np.ndarray:
@@ -182,6 +184,9 @@ class RigModel:
         self._table_radius = 1.5 * float(np.max(np.linalg.norm(self._c3_s[:, :2], axis=1)))
         self._plate = 0.01                                          # m, plate and disc thickness
         self._gauge = 0.5 * (self._base_radius - float(np.min(np.linalg.norm(self._c2[:, :2], axis=1))))
+        # each spool bar stands on the base plate's rim, radially out from its base joint
+        radial = self._c2[:, :2] / np.linalg.norm(self._c2[:, :2], axis=1)[:, None]
+        self._spool_feet = [np.array([*(r * (self._base_radius - self._gauge / 2)), self._base_z]) for r in radial]
 
     # ------------------------------------------------------------------ pieces
     def actuator_scale(self, state: RigState) -> np.ndarray:
@@ -192,8 +197,7 @@ class RigModel:
 
     def actuator_endpoints(self, q: np.ndarray) -> np.ndarray:
         """``[[C21, C31], [C22, C32]]`` in F, m (eq. 3.13-3.14's vectors)."""
-        c3 = self.kinematics.actuators(np.asarray(q, float)).c3_f
-        return np.stack([self._c2, c3], axis=1)
+        return np.stack([self._c2, self.kinematics.ball_joints(np.asarray(q, float))], axis=1)
 
     def _table(self, ns: str, r: np.ndarray, color, first_id: int) -> list[Primitive]:
         """Disc at the table centre and the axis from O to it, at attitude ``r`` (F <- S)."""
@@ -254,8 +258,7 @@ class RigModel:
     def _spool(self, i: int, angle: float) -> list[Primitive]:
         """A vertical bar beside base joint ``i``: up for an opening that extends, down for one that retracts."""
         ident = np.array([0.0, 0.0, 0.0, 1.0])
-        radial = self._c2[i, :2] / np.linalg.norm(self._c2[i, :2])
-        foot = np.array([*(radial * (self._base_radius - self._gauge / 2)), self._base_z])
+        foot = self._spool_feet[i]
         s = self.spool_opening(angle)
         length = 0.0 if math.isnan(s) else s * 2 * self._gauge
         bar = Primitive('spools', i, CUBE, foot + np.array([0.0, 0.0, length / 2]), ident,
