@@ -18,6 +18,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>std_msgs</test_depend>
+  <test_depend>visualization_msgs</test_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>tvc_testing</test_depend>
