@@ -6,9 +6,9 @@
   chunk is far from full.
 * Recorder processes on 12 topics at 20 Hz killed 0.5 s, 3 s and 12 s after
   they started (side by side): for every topic subscribed more than LOSS before
-  the kill, the recovered messages run without a gap from the first recorded
-  one to within LOSS of the kill; after ``reindex`` the bag reads the same in
-  tvc_bags, rosbags and mcap.  A recorder still missing an expected topic
+  the kill, the recovered messages run without a gap (by their indices) from the
+  first recorded one, and hold every message sent more than LOSS before the
+  kill; after ``reindex`` the bag reads the same in tvc_bags, rosbags and mcap.  A recorder still missing an expected topic
   names it at ``--expect-timeout``.
 * A player started with ``--wait-for-subscribers`` before its subscriber
   delivers every message of a short bag to that late subscriber.
@@ -30,6 +30,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 from tvc_testing.fixtures import ros_env, spin_until
@@ -106,10 +107,11 @@ def _publisher(domain: int, stop: threading.Event, sent: dict) -> threading.Thre
 
 
 def _recovered(bag: Path) -> dict[str, list[int]]:
+    """Topic -> the indices (the data) of its messages in the bag, in log-time order."""
     reader = BagReader(bag)
     out = {t: [] for t in TOPICS}
     for m in reader.messages():
-        out[m.topic].append(m.log_time)
+        out[m.topic].append(int(deserialize_message(m.data, String).data))
     return out
 
 
@@ -167,13 +169,17 @@ def test_a_killed_recorder_loses_at_most_the_last_second(ros_domain, tmp_path, p
         for topic in TOPICS:
             if topic not in subscribed or subscribed[topic] > kills[after] - LOSS * 1e9:
                 continue                 # subscribed within the last second: it may all be lost
-            times = got[topic]
-            # contiguous: nothing lost between the first recorded message and the end
+            index = got[topic]
             lead = (kills[after] - subscribed[topic]) * 1e-9
-            assert times, f'{after} s: nothing of {topic} (subscribed {lead:.1f} s before the kill)\n{text}'
-            assert all(0 < b - a < 4e9 / RATE for a, b in zip(times, times[1:])), f'{after} s: a gap in {topic}'
-            lost = (kills[after] - times[-1]) * 1e-9
-            assert lost <= LOSS, f'{after} s: lost the last {lost:.2f} s of {topic}\n{text}'
+            assert index, f'{after} s: nothing of {topic} (subscribed {lead:.1f} s before the kill)\n{text}'
+            # contiguous: nothing lost between the first recorded message and the last (each message's
+            # data is its index: a loaded host may delay the source, which is no loss)
+            assert index == list(range(index[0], index[-1] + 1)), f'{after} s: a gap in {topic}: {index}'
+            # and every message sent more than LOSS before the kill is there
+            due = [k for k, t in enumerate(sent[topic]) if k >= index[0] and t < kills[after] - LOSS * 1e9]
+            lost = [k for k in due if k > index[-1]]
+            assert not lost, (f'{after} s: lost {len(lost)} messages of {topic} sent more than {LOSS} s '
+                              f'before the kill\n{text}')
             checked += 1
         if after == max(KILL_AFTER):
             assert f'not subscribed after 2 s (no publisher discovered): {NEVER}' in text, text
