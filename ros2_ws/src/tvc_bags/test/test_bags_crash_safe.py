@@ -8,8 +8,8 @@
   they started (side by side): for every topic subscribed more than LOSS before
   the kill, the recovered messages run without a gap (by their indices) from the
   first recorded one, and hold every message sent more than LOSS before the
-  kill; after ``reindex`` the bag reads the same in tvc_bags, rosbags and mcap.  A recorder still missing an expected topic
-  names it at ``--expect-timeout``.
+  kill; after ``reindex`` the bag reads the same in tvc_bags, rosbags and mcap.
+  A recorder still missing an expected topic names it at ``--expect-timeout``.
 * A player started with ``--wait-for-subscribers`` before its subscriber
   delivers every message of a short bag to that late subscriber.
 """
