@@ -28,7 +28,8 @@ non-zero value), ``--drop-probability`` (per frame), ``--disconnect-after S
 keeps running meanwhile, its watchdog nulls the valves).  A new pty gets a
 new ``/dev/pts/N``; ``--link PATH`` keeps a stable path: a symlink replaced
 atomically (``os.replace``) at every opening, which the bridge's ``port``
-parameter names.
+parameter names, and removed while the pty is closed (as udev removes a
+``/dev/serial/by-id`` link on unplugging).
 
 No ROS import: the emulator is what stands at the other end of the wire.
 """
@@ -265,10 +266,15 @@ class DaqEmulator:
 
     # --- one period ----------------------------------------------------------
     def open(self) -> str:
-        """Open the pty (once, before the first tick); returns its path."""
-        self.stats.connections += 1
+        """Open the pty (and replace the link); returns its path.
+
+        ``stats.connections`` counts the opening once the pty and its link exist, so a
+        client that sees it go up can open the link and reach the new pty.
+        """
         self._decoder.reset()
-        return self.port.open()
+        path = self.port.open()
+        self.stats.connections += 1
+        return path
 
     def tick(self, send: bool = True) -> None:
         """One DAQ period: execute the commands received, advance the plant, send the sample set.
@@ -449,7 +455,10 @@ class DaqEmulator:
             if req is None and scheduled is not None and now >= scheduled:
                 req, scheduled = self._reconnect_after, None
             if req is not None and self.port.is_open:
+                # unplugged: the link goes too, as udev removes /dev/serial/by-id links, so that no
+                # client opens through it the pty number the kernel gives the next pty (another one)
                 self.port.close()
+                self.port.remove_link()
                 reopen_at = now + req
             if reopen_at is not None and now >= reopen_at:
                 reopen_at = None
