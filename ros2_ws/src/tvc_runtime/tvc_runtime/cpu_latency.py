@@ -27,6 +27,8 @@ import struct
 from pathlib import Path
 from typing import Mapping
 
+from .env_setting import integer_setting
+
 CPU_LATENCY_ENV = 'TVC_CPU_LATENCY'       # us the process asks every core to wake within (unset: no request)
 DEVICE = Path('/dev/cpu_dma_latency')     # the PM QoS CPU latency interface (Documentation/power/pm_qos_interface)
 MAX_US = 1_000_000                        # a bound above a second would be no request at all
@@ -40,16 +42,7 @@ def requested_us(environ: Mapping[str, str] = os.environ) -> int | None:
     ValueError
         On anything but an integer 0 to :data:`MAX_US`.
     """
-    text = environ.get(CPU_LATENCY_ENV, '').strip()
-    if not text:
-        return None
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= MAX_US:
-        raise ValueError(f'{CPU_LATENCY_ENV}={text!r}: expected an integer 0 to {MAX_US} (us)')
-    return value
+    return integer_setting(environ, CPU_LATENCY_ENV, MAX_US, unit='us')
 
 
 class CpuLatencyRequest:

@@ -21,6 +21,8 @@ import os
 from pathlib import Path
 from typing import Mapping
 
+from .env_setting import integer_setting
+
 NICE_ENV = 'TVC_NICE'     # priority the process takes before rclpy starts (unset or 0: unchanged)
 NICE_MAX = 19             # the lowest niceness Linux has
 IDLE = 'idle'             # NICE_ENV value for the SCHED_IDLE class, below every niceness
@@ -34,18 +36,8 @@ def niceness(environ: Mapping[str, str] = os.environ) -> int | str:
     ValueError
         On anything but an integer 0 to :data:`NICE_MAX` or :data:`IDLE`.
     """
-    text = environ.get(NICE_ENV, '').strip()
-    if not text:
-        return 0
-    if text == IDLE:
-        return IDLE
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= NICE_MAX:
-        raise ValueError(f'{NICE_ENV}={text!r}: expected an integer 0 to {NICE_MAX} or {IDLE!r}')
-    return value
+    value = integer_setting(environ, NICE_ENV, NICE_MAX, (IDLE,))
+    return 0 if value is None else value
 
 
 def lower(by: int | str) -> None:
