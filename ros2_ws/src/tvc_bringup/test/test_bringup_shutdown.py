@@ -39,8 +39,8 @@ from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 
 from tvc_bringup.ament import find_executable, share_directory
-from tvc_bringup.graph import hardware_graph, simulation_graph
-from tvc_bringup.launcher import GRACE_SIGINT, Graph, parse_launch_arguments
+from tvc_bringup.graph import NodeSpec, hardware_graph, simulation_graph
+from tvc_bringup.launcher import GRACE_STOP, Graph, parse_launch_arguments
 from tvc_runtime.authentication import create_keys
 from tvc_testing.fixtures import ros_env, spin_until
 
@@ -203,8 +203,8 @@ def test_the_launchers_end_cleanly_on_a_repeated_signal(ros_domain, tmp_path, pr
         start = time.monotonic()
         _signal_groups(procs.values(), (signal.SIGINT, signal.SIGINT))
         for exe, proc in procs.items():
-            # the launchers give their nodes up to 5 s after a SIGINT, like launch
-            _assert_clean(exe, proc, outputs[exe], start, wall=EXIT_WALL + GRACE_SIGINT)
+            # the launchers give their nodes up to GRACE_STOP s after the SIGTERM they send on a SIGINT
+            _assert_clean(exe, proc, outputs[exe], start, wall=EXIT_WALL + GRACE_STOP)
             assert (tmp_path / exe / 'metadata.yaml').exists(), f'{exe}: the bag was not finalized'
     finally:
         executor.shutdown()
@@ -246,3 +246,19 @@ def test_the_lifecycle_shutdown_transition_ends_the_bridge_process(ros_domain, t
 
 if __name__ == '__main__':
     sys.exit(pytest.main([__file__, '-q']))
+
+
+@pytest.mark.parametrize('after', [0.05, 0.3])
+def test_a_node_stopped_while_it_still_starts_ends_without_a_traceback(ros_domain, after):
+    # the launchers' stop comes while the child is still importing its modules (Python raises a
+    # KeyboardInterrupt there on SIGINT, wherever the import is): it must end quietly
+    lines: list[str] = []
+    graph = Graph([NodeSpec('tvc_viz', 'markers', 'rig_markers')], 'early', env=ros_env(ros_domain),
+                  echo=lines.append)
+    graph.start()
+    time.sleep(after)
+    start = time.monotonic()
+    graph.shutdown()
+    assert graph.procs['rig_markers'].poll() is not None and time.monotonic() - start < GRACE_STOP
+    text = '\n'.join(lines)
+    assert 'Traceback' not in text and 'KeyboardInterrupt' not in text, text

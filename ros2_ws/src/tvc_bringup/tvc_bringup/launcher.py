@@ -5,7 +5,10 @@ same processes, with the same node names, parameters and remaps, as
 ``ros2 launch tvc_bringup sim.launch.py joint:=gimbaled controller:=pi``:
 both are built from :mod:`tvc_bringup.graph`.  Output lines are prefixed with
 the node name, as launch does.  Ctrl-C (SIGINT) or SIGTERM stops every node:
-SIGINT first, SIGTERM after a grace period, SIGKILL last.  When a required
+SIGTERM, then SIGKILL after a grace period.  Every node stops on SIGTERM as on
+SIGINT (:mod:`tvc_runtime.runner`), but a node still importing its modules
+when the stop comes ends quietly on SIGTERM, where SIGINT would print a
+``KeyboardInterrupt`` traceback (Python raises it wherever the import is).  When a required
 node (the lock-step plant with a duration, the serial bridge) exits, the
 graph is shut down and its exit code returned.
 """
@@ -26,8 +29,7 @@ from .ament import find_executable, share_directory
 from .graph import (ARGUMENTS, GRAPHS, GraphOptions, NodeSpec, arguments, discovery_message, hardware_graph,
                     simulation_graph)
 
-GRACE_SIGINT = 5.0
-GRACE_SIGTERM = 3.0
+GRACE_STOP = 5.0      # s a node is given after SIGTERM, before SIGKILL
 
 
 def parse_launch_arguments(pairs: Sequence[str], graph: str | None = None) -> GraphOptions:
@@ -157,9 +159,8 @@ class Graph:
             time.sleep(0.05)
 
     def shutdown(self) -> None:
-        """SIGINT every node, then SIGTERM, then SIGKILL after grace periods."""
-        for sig, grace in ((signal.SIGINT, GRACE_SIGINT), (signal.SIGTERM, GRACE_SIGTERM),
-                           (signal.SIGKILL, 1.0)):
+        """SIGTERM every node, then SIGKILL after :data:`GRACE_STOP`."""
+        for sig, grace in ((signal.SIGTERM, GRACE_STOP), (signal.SIGKILL, 1.0)):
             alive = [p for p in self.procs.values() if p.poll() is None]
             if not alive:
                 break
