@@ -190,20 +190,20 @@ class PlatformKinematics:
         """
         t = self.joint.rotation(q)
         jw = self.joint.angular_velocity_jacobian(q)
-        c3 = self._ball_joints(t)
+        c3 = self.ball_joints(t)
         d = c3 - self._r_c2_f
         length = np.linalg.norm(d, axis=1)
         u = d / length[:, None]
         jac = np.vstack([-(u[i] @ t) @ self._skew_c3[i] @ jw for i in range(2)])
         return ActuatorKinematics(length, u, c3, jac)
 
-    def _ball_joints(self, t: np.ndarray) -> np.ndarray:
-        """``F r_C3i = T S r_C3i`` (eq. 3.13-3.14) for the table attitude ``t`` (F <- S), rows i, m."""
-        return self._r_c3_s @ t.T
+    def ball_joints(self, t: np.ndarray) -> np.ndarray:
+        """The ball joints C31, C32 in F, ``F r_C3i = T S r_C3i`` (eq. 3.13-3.14), rows i, m.
 
-    def ball_joints(self, q: np.ndarray) -> np.ndarray:
-        """The ball joints C31, C32 in F at ``q`` (the actuators' table ends, without the Jacobian), m."""
-        return self._ball_joints(self.joint.rotation(q))
+        ``t`` is the table attitude (F <- S, ``joint.rotation(q)``): the actuators' table ends
+        without the length Jacobian, for a caller that already has the attitude.
+        """
+        return self._r_c3_s @ t.T
 
     def lengths(self, q: np.ndarray) -> np.ndarray:
         """Actuator lengths ``l_a1, l_a2`` (eq. 3.13-3.14), m.
@@ -211,7 +211,7 @@ class PlatformKinematics:
         The norms in float arithmetic (``numpy.linalg.norm`` along an axis of three adds the
         squares in order: the same to the bit, without its overhead on every control step).
         """
-        d = (self._ball_joints(self.joint.rotation(q)) - self._r_c2_f).tolist()
+        d = (self.ball_joints(self.joint.rotation(q)) - self._r_c2_f).tolist()
         return np.array([math.sqrt(x * x + y * y + z * z) for x, y, z in d])
 
     def lengths_for(self, theta: float, phi: float) -> np.ndarray:

@@ -197,7 +197,11 @@ class RigModel:
 
     def actuator_endpoints(self, q: np.ndarray) -> np.ndarray:
         """``[[C21, C31], [C22, C32]]`` in F, m (eq. 3.13-3.14's vectors)."""
-        return np.stack([self._c2, self.kinematics.ball_joints(np.asarray(q, float))], axis=1)
+        return self._endpoints(self.joint.rotation(np.asarray(q, float)))
+
+    def _endpoints(self, r: np.ndarray) -> np.ndarray:
+        """:meth:`actuator_endpoints` at the table attitude ``r`` (F <- S)."""
+        return np.stack([self._c2, self.kinematics.ball_joints(r)], axis=1)
 
     def _table(self, ns: str, r: np.ndarray, color, first_id: int) -> list[Primitive]:
         """Disc at the table centre and the axis from O to it, at attitude ``r`` (F <- S)."""
@@ -226,7 +230,7 @@ class RigModel:
         ident = np.array([0.0, 0.0, 0.0, 1.0])
         out = self._table('table', r, TABLE_COLOR, 0)
         # arms: from the axis at each ball joint's height out to the ball joint
-        ends = self.actuator_endpoints(q)
+        ends = self._endpoints(r)
         arm_pts = []
         for i in range(2):
             arm_pts += [r[:, 2] * self._c3_s[i, 2], ends[i, 1]]
