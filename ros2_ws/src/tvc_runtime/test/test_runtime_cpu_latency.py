@@ -7,6 +7,7 @@ it (reading the device gives the bound in force, the least of every request held
 
 import os
 import struct
+from pathlib import Path
 
 import pytest
 
@@ -31,21 +32,23 @@ def test_a_bound_out_of_range_or_not_an_integer_is_refused(us, tmp_path):
         CpuLatencyRequest(us, tmp_path / 'qos')
 
 
+def _open_files() -> set[str]:
+    """The paths this process has open (proc(5): the targets of /proc/self/fd)."""
+    fds = Path('/proc/self/fd')
+    return {os.readlink(fd) for fd in fds.iterdir() if fd.exists()}
+
+
 def test_the_request_writes_one_native_s32_and_holds_the_file_open_until_released(tmp_path):
     device = tmp_path / 'qos'
     device.write_bytes(b'')
     with CpuLatencyRequest(25, device) as request:
         assert request.held and request.reason == ''
         assert device.read_bytes() == struct.pack('=i', 25)
-        fds = {os.readlink(f'/proc/self/fd/{fd}') for fd in os.listdir('/proc/self/fd')
-               if os.path.exists(f'/proc/self/fd/{fd}')}
-        assert str(device) in fds
+        assert str(device) in _open_files()
         request.release()
         request.release()                  # idempotent
         assert not request.held
-    fds = {os.readlink(f'/proc/self/fd/{fd}') for fd in os.listdir('/proc/self/fd')
-           if os.path.exists(f'/proc/self/fd/{fd}')}
-    assert str(device) not in fds
+    assert str(device) not in _open_files()
 
 
 def test_a_device_that_cannot_be_opened_is_not_held_and_says_why(tmp_path):
