@@ -8,7 +8,7 @@ import numpy as np
 
 from tvc_model.params import load_platform
 from tvc_viz.layout import layout_json
-from tvc_viz.markers_node import to_marker
+from tvc_viz.marker_array import to_marker
 from tvc_viz.rig_model import RigModel, RigState
 from tvc_viz.render import draw
 from tvc_viz.specs import MARKERS_TOPIC

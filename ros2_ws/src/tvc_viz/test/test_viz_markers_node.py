@@ -15,7 +15,8 @@ from tvc_model.kinematics import PlatformKinematics
 from tvc_model.params import load_platform
 from tvc_model.rotations import quaternion_from_matrix
 from tvc_testing.fixtures import spin_until
-from tvc_viz.markers_node import RELIABLE, TEMPLATES_MAX, RigMarkerArray, RigMarkersNode, to_marker
+from tvc_viz.marker_array import TEMPLATES_MAX, RigMarkerArray, to_marker
+from tvc_viz.markers_node import RELIABLE, RigMarkersNode
 from tvc_viz.rig_model import RigModel, RigState, axis_of
 from tvc_viz.specs import MARKERS_TOPIC
 
