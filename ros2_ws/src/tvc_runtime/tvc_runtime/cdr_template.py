@@ -121,7 +121,6 @@ class CdrTemplate:
         # (index among the values, UTF-8 length) of each dynamic string
         self._strings = [(k, int(layout.leaves[p][1][:-1])) for k, p in enumerate(dynamic)
                          if layout.leaves[p][1].endswith('s')]
-        self.size = len(dynamic)
         self._check(dynamic, layout)
 
     @staticmethod
