@@ -168,8 +168,11 @@ def test_a_strangers_activation_and_commands_do_not_move_a_valve(bridge_rig, key
         for m in (copied, now, forged, wrong):
             pub.publish(m)
             sent += 1
+        # the next round once this one has reached the bridge (or after WALL): on a loaded machine
+        # a burst that outruns the bridge loses commands from its reliable depth-10 queue
+        spin_until(executor, lambda: bridge._auth.rejected >= sent, timeout=WALL)
         spin_for(executor, PLATFORM.daq.period)
-    # (a reliable depth-10 queue may drop some of this burst on a loaded machine: count what came)
+    # (a command may still be lost on the way: count what came)
     spin_for(executor, 0.5)
     received = bridge._auth.rejected
     assert received >= sent // 2 and bridge.counters['commands_received'] == 0
