@@ -14,9 +14,18 @@ step's inputs: message conversion, the core and ``publish``; not the executor's 
 deserialisation.  The controller's step is its setpoint and its attitude callbacks of the same
 stamp (which one releases the demand depends on their order, as in the graph).
 
+Each node has a namespace of its own, so no node here reads what another publishes: Fast DDS
+delivers to a reader in the publishing process inside ``publish``, in the publisher's thread,
+and the graph's nodes are processes of their own.  ``publish`` then serialises the message into
+the writer's history and sends it nowhere: the transport to the next node is the hop, which
+the floor of ``bench_bringup_graph`` counts on its own.  ``--reader process`` adds one reader
+per published topic in another process, as the graph of processes has: the figure is then
+what a node's thread spends per step there, the hop's send included.
+
 Prints ``<node>_step_p50`` and ``<node>_step_p99`` in ms for ``estimator`` (the default
 complementary filter), ``estimator_mahony``, ``encoders``, ``controller`` (the default P law)
-and ``planner``.  ``--profile NODE`` prints a cProfile of that node's callbacks instead
+and ``planner`` (``<node>_step_with_reader_process_p50`` with ``--reader process``).
+``--profile NODE`` prints a cProfile of that node's callbacks instead
 (``--sort tottime`` for the functions' own time).
 """
 
@@ -26,6 +35,8 @@ import argparse
 import cProfile
 import os
 import pstats
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -78,18 +89,64 @@ def passes(inputs: list[tuple[str, bytes]], span_ns: int, repeats: int):
 
 
 def build_nodes(ctx: Context) -> dict:
-    """The nodes under test, with the lock-step graph's parameters, keyed by figure name."""
+    """The nodes under test, with the lock-step graph's parameters, keyed by figure name.
+
+    Each in the namespace of its figure name (see the module docstring).
+    """
     def params(**values):
         return [SIM_TIME] + [Parameter(k, value=v) for k, v in values.items()]
     return {
-        'estimator': EstimatorNode(context=ctx, parameter_overrides=params(joint='gimbaled', filter='complementary')),
-        'estimator_mahony': EstimatorNode(context=ctx, namespace='mahony',
+        'estimator': EstimatorNode(context=ctx, namespace='estimator',
+                                   parameter_overrides=params(joint='gimbaled', filter='complementary')),
+        'estimator_mahony': EstimatorNode(context=ctx, namespace='estimator_mahony',
                                           parameter_overrides=params(joint='gimbaled', filter='mahony')),
-        'encoders': EncoderNode(context=ctx, parameter_overrides=params(joint='gimbaled')),
-        'controller': ControllerNode(context=ctx, parameter_overrides=params(
+        'encoders': EncoderNode(context=ctx, namespace='encoders', parameter_overrides=params(joint='gimbaled')),
+        'controller': ControllerNode(context=ctx, namespace='controller', parameter_overrides=params(
             controller='p', joint='gimbaled', load='load1', await_setpoint=True)),
-        'planner': PlannerNode(context=ctx, parameter_overrides=params()),
+        'planner': PlannerNode(context=ctx, namespace='planner', parameter_overrides=params()),
     }
+
+
+#: The topics the nodes under test publish on each step (``--reader process`` reads them)
+OUTPUTS = {'/estimator/attitude': 'Attitude', '/estimator/imu/data': 'Imu',
+           '/estimator_mahony/attitude': 'Attitude', '/estimator_mahony/imu/data': 'Imu',
+           '/encoders/attitude': 'Attitude', '/controller/valves/demand': 'ValveDemand',
+           '/planner/valves/command': 'ValveCommand'}
+
+READER = '''
+import sys, rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Imu
+from tvc_interfaces.msg import Attitude, ValveCommand, ValveDemand
+from tvc_runtime.qos import RELIABLE_STREAM
+rclpy.init(domain_id=int(sys.argv[1]))
+node = rclpy.create_node('bench_reader')
+for topic, kind in zip(sys.argv[2::2], sys.argv[3::2]):
+    node.create_subscription(globals()[kind], topic, lambda msg: None,
+                             qos_profile_sensor_data if kind == 'Imu' else RELIABLE_STREAM, raw=True)
+print('ready', flush=True)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+'''
+
+
+def start_reader(domain_id: int, nodes: dict) -> subprocess.Popen:
+    """A process reading :data:`OUTPUTS`, once every node under test has matched it."""
+    args = [a for item in OUTPUTS.items() for a in item]
+    reader = subprocess.Popen([sys.executable, '-c', READER, str(domain_id), *args], stdout=subprocess.PIPE, text=True)
+    if reader.stdout.readline().strip() != 'ready':
+        raise SystemExit('the reader process did not start')
+    publishers = {p.topic_name: p for node in nodes.values() for p in node.publishers}
+    deadline = time.monotonic() + 30.0
+    while any(publishers[t].get_subscription_count() < 1 for t in OUTPUTS):
+        if time.monotonic() > deadline:
+            reader.terminate()
+            raise SystemExit('the reader process did not match every published topic within 30 s')
+        time.sleep(0.05)
+    return reader
 
 
 def callbacks(nodes: dict) -> dict[str, list[tuple[str, callable]]]:
@@ -136,26 +193,36 @@ def main() -> None:
                                               'planner'], help="print a cProfile of this node's callbacks")
     parser.add_argument('--sort', default='cumulative', help='cProfile order (cumulative, tottime)')
     parser.add_argument('--repeats', type=int, default=REPEATS, help='passes over the bag (first: warm-up)')
+    parser.add_argument('--reader', choices=['none', 'process'], default='none',
+                        help='process: each published topic read by another process, as in the graph')
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     inputs, span_ns = load_inputs(BAG)
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=next_domain_id())   # a domain of its own, like the tests
+    domain_id = next_domain_id()      # a domain of its own, like the tests
+    rclpy.init(context=ctx, domain_id=domain_id)
+    reader = None
     try:
         nodes = build_nodes(ctx)
+        if args.reader == 'process':
+            reader = start_reader(domain_id, nodes)
         times = measure(nodes, inputs, span_ns, args.repeats, args.profile, args.sort)
         published = nodes['planner'].counts['commands']
         for node in nodes.values():
             node.destroy_node()
     finally:
         ctx.try_shutdown()
+        if reader is not None:
+            reader.terminate()
+            reader.wait()
     if args.profile:
         return
     if not published:
         raise SystemExit('the planner published no command: the inputs did not reach it')
+    suffix = '_with_reader_process' if reader is not None else ''
     for figure, t in times.items():
-        print(f'{figure}_step_p50: {np.percentile(t, 50) * 1e3:.4f} ms')
-        print(f'{figure}_step_p99: {np.percentile(t, 99) * 1e3:.4f} ms')
+        print(f'{figure}_step{suffix}_p50: {np.percentile(t, 50) * 1e3:.4f} ms')
+        print(f'{figure}_step{suffix}_p99: {np.percentile(t, 99) * 1e3:.4f} ms')
     print(f'node_compute_steps: {min(len(t) for t in times.values())} steps')
 
 
