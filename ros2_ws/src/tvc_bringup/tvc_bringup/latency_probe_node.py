@@ -20,7 +20,7 @@ from tvc_runtime.stamps import to_ns, to_seconds
 
 
 class LatencyProbe(Node):
-    """Records arrival times; see :meth:`latencies`, :meth:`sensor_intervals`, :meth:`clock_span`."""
+    """Records arrival times; see :meth:`latencies`, :meth:`sensor_intervals`, :meth:`step_time`."""
 
     def __init__(self, namespace: str = 'tvc', sensor_topic: str = 'imu/lower/data_raw', **kwargs):
         super().__init__('latency_probe', namespace=namespace, **kwargs)
