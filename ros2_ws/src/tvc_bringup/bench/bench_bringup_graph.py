@@ -74,6 +74,19 @@ CRITICAL_PATH = (('plant', 'valves/command'), ('estimator', SOURCE_INPUT['estima
                  ('controller', 'attitude'), ('planner', 'valves/demand'))
 
 
+def awaiting_probe(args: list[str]) -> list[str]:
+    """``args`` with a lock-step plant that also waits for the probe's ``/clock`` subscription.
+
+    The start handshake waits for the graph's own subscribers only; a run of a few wall
+    seconds could end before the probe's participant had discovered the plant's, and the
+    probe would have no step time to give.
+    """
+    plant = next(n for n in simulation_graph(parse_launch_arguments(args), share_directory) if n.name == 'plant')
+    if 'start_clock_subscribers' not in plant.parameters:       # real time: no start handshake
+        return list(args)
+    return [*args, f'plant.start_clock_subscribers:={plant.parameters["start_clock_subscribers"] + 1}']
+
+
 def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, latency_after=None):
     """Run a graph for at most ``wall_limit`` s with a latency probe; returns (probe, per-node stats).
 
@@ -86,6 +99,7 @@ def run(args, wall_limit, sample_after=None, composed=False, stats_dir=None, lat
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     if stats_dir is not None:
         env[callback_stats.ENV] = str(stats_dir)
+    args = awaiting_probe(args)
     opts = parse_launch_arguments(args)
     specs = ([NodeSpec('tvc_bringup', 'composed', 'composed', arguments=list(args), required=True)] if composed
              else simulation_graph(opts, share_directory))
