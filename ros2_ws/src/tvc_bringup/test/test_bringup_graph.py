@@ -134,11 +134,13 @@ def test_live_serves_both_graphs_and_markers_follow_the_attitude_source():
     assert sim['live_server'].executable == 'live' and sim['live_server'].parameters['use_sim_time']
     assert sim['rig_markers'].parameters['source'] == 'ground_truth'
     assert sim['rig_markers'].parameters['await_setpoint'] is True
+    assert sim['rig_markers'].parameters['draw_delay'] == 0.0        # lock-step: drawn on arrival
     assert 'live_server' not in by_name(simulation_graph(GraphOptions(), fake_share))
     hw = by_name(hardware_graph(parse_launch_arguments(['joint:=gimbaled', 'attitude_source:=encoders',
                                                         'live:=true']), fake_share))
     assert hw['rig_markers'].parameters['source'] == 'attitude'     # no ground truth on the rig
     assert 'await_setpoint' not in hw['rig_markers'].parameters and not hw['live_server'].parameters['use_sim_time']
+    assert 'draw_delay' not in hw['rig_markers'].parameters          # real time: the node's delay
     assert hw['rig_markers'].parameters['joint'] == 'gimbaled'
 
 

@@ -300,8 +300,10 @@ def view_nodes(opts: GraphOptions, source: str) -> list[NodeSpec]:
     nice = OFF_LOOP_NICE if realtime else 0
     nodes = [NodeSpec('tvc_viz', 'markers', 'rig_markers',
                       {**sim_time, 'joint': opts.joint, 'load': opts.load, 'source': source,
-                       # in lock-step each set is drawn with its own setpoint: bags independent of scheduling
-                       **({'await_setpoint': True} if opts.mode == 'lockstep' else {})}, nice=nice)]
+                       # in lock-step each set is drawn with its own setpoint: bags independent of scheduling;
+                       # and on arrival: the plant does not wait for the picture, nothing competes
+                       **({'await_setpoint': True, 'draw_delay': 0.0} if opts.mode == 'lockstep' else {})},
+                      nice=nice)]
     if opts.live:
         nodes.append(NodeSpec('tvc_viz', 'live', 'live_server', dict(sim_time),
                               nice=VIEWER_PRIORITY if realtime else 0))

@@ -2,6 +2,7 @@
 
 import math
 import re
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -49,7 +50,7 @@ def rig(node_factory, **params):
 
 
 def test_ground_truth_in_lockstep_waits_for_the_setpoint_of_its_stamp(node_factory, executor):
-    node, probe, got = rig(node_factory, joint='homokinetic', await_setpoint=True)
+    node, probe, got = rig(node_factory, joint='homokinetic', await_setpoint=True, draw_delay=0.0)  # as in lock-step
     # the setpoints are read through the node's tap: they wake no executor, the ground truth does
     assert [sub.topic_name for sub in node.subscriptions] == ['/sim/ground_truth']
     pub_gt = probe.create_publisher(GroundTruth, 'sim/ground_truth', RELIABLE)
@@ -107,6 +108,22 @@ def test_ground_truth_in_lockstep_waits_for_the_setpoint_of_its_stamp(node_facto
     # the 1 s timer may have reported part of it already: the warnings add up to what happened
     warned = [re.findall(r'\d+', d.status[0].message) for d in diags if d.status[0].level == DiagnosticStatus.WARN]
     assert warned and [sum(int(w[k]) for w in warned) for k in (0, 2)] == [1, 2]
+
+
+def test_real_time_draws_the_sets_come_draw_delay_after_the_first_in_their_order(node_factory, executor):
+    node, probe, got = rig(node_factory, joint='homokinetic', draw_delay=0.5)
+    arrived = []
+    probe.create_subscription(MarkerArray, MARKERS_TOPIC, lambda m: arrived.append(time.monotonic()), RELIABLE)
+    pub_gt = probe.create_publisher(GroundTruth, 'sim/ground_truth', RELIABLE)
+    assert spin_until(executor, lambda: pub_gt.get_subscription_count())
+    sent = time.monotonic()
+    for k in (1, 2):
+        pub_gt.publish(stamp(GroundTruth(), k))
+    assert spin_until(executor, lambda: len(got) == 2, timeout=10.0)
+    # the timer starts when the first set reaches the node, after it was sent: never earlier than the delay
+    assert min(arrived) - sent >= 0.5
+    assert [a.markers[0].header.stamp for a in got] == [stamp(GroundTruth(), k).header.stamp for k in (1, 2)]
+    assert node.counts['published'] == 2 and node.counts['skipped_sets'] == 0
 
 
 def test_attitude_source_pairs_the_actuator_state_of_the_same_stamp(node_factory, executor):

@@ -14,6 +14,13 @@ truth, or attitude) arrives and, while a set waits for its setpoint, every
 :data:`tvc_runtime.topic_tap.HOLD_POLL` s for at most :data:`HOLD_POLL_LIMIT` s (then the next set
 releases it, drawn with the newest setpoint, counted incomplete): a lock-step
 step costs the node two executor wakes (its trigger and /clock), not three.
+In real time the inputs are taken as they come but drawn ``draw_delay`` later
+(a one-shot timer): deserialising and drawing a set is about a millisecond of
+CPU, which, beside the control loop's answer to the same set on two cores,
+delayed that answer (the real-time graph's sensor-to-command p99 was 1.6 ms
+higher with the markers drawing on arrival than without the markers; drawn
+later, 1.0 ms of it is gone).  The inputs are subscribed raw, so that their
+arrival costs no deserialisation either.
 Messages with a non-finite attitude are counted and dropped.  The array is
 built once (:class:`tvc_viz.marker_array.RigMarkerArray`) and serialised into a
 :class:`tvc_runtime.cdr_template.CdrTemplate`: each set writes only the
@@ -29,6 +36,8 @@ pose is in the markers themselves.
 
 from __future__ import annotations
 
+import collections
+import functools
 import math
 
 import numpy as np
@@ -36,6 +45,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from visualization_msgs.msg import MarkerArray
 
@@ -98,16 +108,21 @@ class RigMarkersNode(Node):
         self._pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, RELIABLE_STREAM)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         if self.source == 'ground_truth':
-            self.create_subscription(GroundTruth, 'sim/ground_truth', self._on_truth, RELIABLE_INPUT)
+            inputs = [('sim/ground_truth', GroundTruth, self._on_truth, RELIABLE_INPUT)]
         else:
-            self.create_subscription(Attitude, 'attitude', self._on_attitude, RELIABLE_INPUT)
-            self.create_subscription(ActuatorState, 'actuators/state',
-                                     lambda m: self._add('actuators', m), SENSOR_INPUT)
+            inputs = [('attitude', Attitude, self._on_attitude, RELIABLE_INPUT),
+                      ('actuators/state', ActuatorState, lambda m: self._add('actuators', m), SENSOR_INPUT)]
+        self._pending: collections.deque = collections.deque()   # (handler, type, CDR bytes) to draw
+        for topic, mtype, handler, qos in inputs:
+            self.create_subscription(mtype, topic, functools.partial(self._on_input, handler, mtype), qos,
+                                     raw=True)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._draw_timer = self.create_timer(v['draw_delay'], self._draw_pending, autostart=False, clock=steady) \
+            if v['draw_delay'] > 0 else None
         self._setpoint_tap = TopicTap(self, RELIABLE_INPUT)
         self._setpoint_tap.subscribe(SETPOINT, AttitudeSetpoint)
         self._polls_left = 0
-        self._poll_timer = self.create_timer(HOLD_POLL, self._poll, autostart=False,
-                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._poll_timer = self.create_timer(HOLD_POLL, self._poll, autostart=False, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f'rig markers on {self.resolve_topic_name(MARKERS_TOPIC)} from {self.source}, '
                                f'{self._joint} joint, {self._load}, in {self._frame}')
@@ -118,6 +133,22 @@ class RigMarkersNode(Node):
         return None
 
     # ------------------------------------------------------------------ inputs
+    def _on_input(self, handler, mtype, data: bytes) -> None:
+        """One input's CDR bytes: handled now (no ``draw_delay``) or queued for the draw timer."""
+        if self._draw_timer is None:
+            handler(deserialize_message(data, mtype))
+            return
+        self._pending.append((handler, mtype, data))
+        if self._draw_timer.is_canceled():
+            self._draw_timer.reset()
+
+    def _draw_pending(self) -> None:
+        """``draw_delay`` after the first input queued: every queued input, in arrival order."""
+        self._draw_timer.cancel()
+        while self._pending:
+            handler, mtype, data = self._pending.popleft()
+            handler(deserialize_message(data, mtype))
+
     def _on_truth(self, msg: GroundTruth) -> None:
         rv = msg.rotation_vector
         if not all(math.isfinite(x) for x in (rv.x, rv.y)):

@@ -26,6 +26,11 @@ MARKERS = ParamSpec('rig_markers', (
           'draw each set with the setpoint stamped for it (lock-step, where the trajectory stamps '
           'sim time), instead of the newest setpoint (real time)'),
     Param('frame_id', 'base_link', 'fixed base frame F of the markers (REP-103: x forward, z up)'),
+    Param('draw_delay', 0.01,
+          'wall time from a set\'s arrival to its drawing, so that the drawing (about a millisecond of '
+          'CPU) runs after the control loop has answered the set rather than beside it on the same '
+          'cores (the loop answers within a few ms; 0.01 s is half the DAQ period); 0 draws on arrival '
+          '(lock-step, where the plant does not wait for the picture)', unit='s', lo=0.0, hi=1.0),
 ))
 
 LIVE = ParamSpec('live_server', (
