@@ -124,6 +124,12 @@ def test_real_time_draws_the_sets_come_draw_delay_after_the_first_in_their_order
     assert min(arrived) - sent >= 0.5
     assert [a.markers[0].header.stamp for a in got] == [stamp(GroundTruth(), k).header.stamp for k in (1, 2)]
     assert node.counts['published'] == 2 and node.counts['skipped_sets'] == 0
+    # bytes that are no GroundTruth (any writer may publish them) are counted and dropped; set 3 is drawn
+    pub_gt.publish(b'\x00\x01\x00\x00' + b'\xff' * 20)
+    pub_gt.publish(serialize_message(stamp(GroundTruth(), 3)))
+    assert spin_until(executor, lambda: len(got) == 3, timeout=10.0)
+    assert node.counts['rejected_malformed'] == 1
+    assert got[2].markers[0].header.stamp == stamp(GroundTruth(), 3).header.stamp
 
 
 def test_attitude_source_pairs_the_actuator_state_of_the_same_stamp(node_factory, executor):

@@ -21,7 +21,8 @@ delayed that answer (the real-time graph's sensor-to-command p99 was 1.6 ms
 higher with the markers drawing on arrival than without the markers; drawn
 later, 1.0 ms of it is gone).  The inputs are subscribed raw, so that their
 arrival costs no deserialisation either.
-Messages with a non-finite attitude are counted and dropped.  The array is
+Messages with a non-finite attitude, and bytes that are not a message of the
+topic's type (a writer may publish any), are counted and dropped.  The array is
 built once (:class:`tvc_viz.marker_array.RigMarkerArray`) and serialised into a
 :class:`tvc_runtime.cdr_template.CdrTemplate`: each set writes only the
 numbers and texts of the moving markers into the CDR bytes, which are
@@ -103,7 +104,7 @@ class RigMarkersNode(Node):
         self._last: bytes | None = None       # the last array published, serialised
         self._last_ns: int | None = None
         self._period_ns = round(platform.daq.period * 1e9)
-        self.counts = {'published': 0, 'rejected_non_finite': 0, 'skipped_sets': 0}
+        self.counts = {'published': 0, 'rejected_non_finite': 0, 'rejected_malformed': 0, 'skipped_sets': 0}
         self._reported: dict[str, int] = {}
         self._pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, RELIABLE_STREAM)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -136,7 +137,7 @@ class RigMarkersNode(Node):
     def _on_input(self, handler, mtype, data: bytes) -> None:
         """One input's CDR bytes: handled now (no ``draw_delay``) or queued for the draw timer."""
         if self._draw_timer is None:
-            handler(deserialize_message(data, mtype))
+            self._handle(handler, mtype, data)
             return
         self._pending.append((handler, mtype, data))
         if self._draw_timer.is_canceled():
@@ -146,8 +147,18 @@ class RigMarkersNode(Node):
         """``draw_delay`` after the first input queued: every queued input, in arrival order."""
         self._draw_timer.cancel()
         while self._pending:
-            handler, mtype, data = self._pending.popleft()
-            handler(deserialize_message(data, mtype))
+            self._handle(*self._pending.popleft())
+
+    def _handle(self, handler, mtype, data: bytes) -> None:
+        """Deserialise one input for its handler; bytes that are no such message are counted and dropped."""
+        try:
+            msg = deserialize_message(data, mtype)
+        except RuntimeError as exc:       # rclpy's RMWError: not a CDR message of the type (any writer may send)
+            self.counts['rejected_malformed'] += 1
+            self.get_logger().warn(f'dropped {len(data)} bytes that are no {mtype.__name__}: {exc}',
+                                   throttle_duration_sec=1.0)
+            return
+        handler(msg)
 
     def _on_truth(self, msg: GroundTruth) -> None:
         rv = msg.rotation_vector
@@ -230,13 +241,15 @@ class RigMarkersNode(Node):
         """Counts since start; WARN when inputs were rejected or sets drawn incomplete or skipped in the last period."""
         self._take_setpoints()       # a stream of setpoints without sets is not kept in the reader
         counts = {**self.counts, **self._join.counts}
-        new = {k: counts[k] - self._reported.get(k, 0) for k in ('rejected_non_finite', 'incomplete', 'skipped_sets')}
+        new = {k: counts[k] - self._reported.get(k, 0)
+               for k in ('rejected_non_finite', 'rejected_malformed', 'incomplete', 'skipped_sets')}
         self._reported = counts
+        rejected = new['rejected_non_finite'] + new['rejected_malformed']
         status = DiagnosticStatus()
         status.name = f'{self.get_name()}: rig markers'
         status.hardware_id = 'tvc_viz'
         status.level = DiagnosticStatus.WARN if any(new.values()) else DiagnosticStatus.OK
-        status.message = (f'last period: {new["rejected_non_finite"]} inputs rejected, {new["incomplete"]} sets '
+        status.message = (f'last period: {rejected} inputs rejected, {new["incomplete"]} sets '
                           f'drawn with a part missing, {new["skipped_sets"]} sets not drawn'
                           if any(new.values()) else 'ok')
         status.values = [KeyValue(key='source', value=self.source)] + \
