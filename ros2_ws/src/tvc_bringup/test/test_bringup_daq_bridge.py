@@ -197,6 +197,12 @@ def test_command_reaches_the_daq_and_moves_the_spool(tmp_path, node_factory, exe
         assert bridge.counters['commands_rejected'] == 1 and emu.stats.commands == 1
         # the null in its place (and any null of the bridge's watchdog, should the host stall 1 s)
         assert all(f.null for _, f in list(emu.received)[received:]) and len(emu.received) > received
+        # bytes that are no ValveCommand (any writer may publish them) are counted, never a command
+        commands = bridge.counters['commands_received']
+        cmd_pub.publish(b'\x00\x01\x00\x00' + b'\xff' * 20)
+        assert spin_until(executor, lambda: bridge._commands.malformed == 1)
+        assert bridge.counters['commands_received'] == commands
+        assert {kv.key: kv.value for kv in bridge.diagnostics().values}['commands_malformed'] == '1'
         bridge._stop_link()
     finally:
         emu.port.close()

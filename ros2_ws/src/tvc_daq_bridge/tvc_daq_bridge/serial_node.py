@@ -44,7 +44,9 @@ raising), the bridge sends the null, reports ERROR and raises
 and launch's ``required``/respawn handling takes over (no zombie that no
 longer reads the port).
 
-With ``auth.key_dir`` set (the hardware graph's default), a command counts only
+Bytes on ``valves/command`` that are no ValveCommand (any writer may send
+them) are counted (``commands_malformed``) and dropped
+(:mod:`tvc_runtime.checked_input`).  With ``auth.key_dir`` set (the hardware graph's default), a command counts only
 when it carries the tag of the accepted sender (``auth.accept``, the planner)
 with a fresh counter (:mod:`tvc_runtime.authentication`): any other is dropped
 before anything else, counted by reason and reported in its own /diagnostics
@@ -76,6 +78,7 @@ from tvc_interfaces.msg import ValveCommand
 from tvc_model.param_spec import ParamSpecError
 from tvc_model.params import ParameterError, load_platform
 from tvc_model.sensor_scaling import SensorScaling
+from tvc_runtime import checked_input
 from tvc_runtime import hardware_messages as hw
 from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_spec
@@ -183,8 +186,9 @@ class SerialBridgeNode(LifecycleNode):
                       for key, (mtype, topic) in hw.TOPICS.items()}
         self._diag_pub = self.create_publisher(
             DiagnosticArray, '/diagnostics', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        self._sub = self.create_subscription(ValveCommand, 'valves/command', self._on_command,
-                                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self._sub, self._commands = checked_input.subscribe(
+            self, ValveCommand, 'valves/command', self._on_command,
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.get_logger().info(f'configured for {self._param("port")} at {self._param("baud")} baud')
         return TransitionCallbackReturn.SUCCESS
 
@@ -383,7 +387,8 @@ class SerialBridgeNode(LifecycleNode):
                   'clock_offset_ns': self.clock.offset_ns, 'clock_resets': self.clock.resets,
                   'clock_resyncs': self.clock.resyncs,
                   'daq_status': f'0x{daq_status:04x}',
-                  'daq_watchdog': bool(daq_status & p.STATUS_WATCHDOG), **self.counters}
+                  'daq_watchdog': bool(daq_status & p.STATUS_WATCHDOG), **self.counters,
+                  'commands_malformed': self._commands.malformed}
         received = self.counters['commands_received']
         dropped = self.counters['commands_stale'] + self.counters['commands_disconnected'] + link.dropped_stale
         (r0, d0), self._drop_mark = self._drop_mark, (received, dropped)

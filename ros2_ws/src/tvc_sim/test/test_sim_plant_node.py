@@ -165,6 +165,13 @@ def test_infeasible_profile_is_rejected_and_treated_as_missing(node_factory, exe
     rig.send(rig.truth[1].header.stamp, 1, motions=[nan, SpoolMotion.at_rest(0.0)])
     assert rig.spin_until(lambda: len(rig.truth) >= 3, timeout=3.0)
     assert rig.plant.run.stats['rejected'] == 2 and rig.plant.run.stats['missed'] == 0
+    # bytes that are no ValveCommand (any writer may publish them): counted, and the set still waits
+    rig.cmd_pub.publish(b'\x00\x01\x00\x00' + b'\xff' * 20)
+    assert rig.spin_until(lambda: rig.plant._commands.malformed == 1)
+    assert len(rig.truth) == 3 and rig.plant.run.stats['rejected'] == 2
+    rig.plant.publish_diagnostics()
+    assert rig.spin_until(lambda: any(kv.key == 'malformed_commands' and kv.value == '1'
+                                      for d in rig.diag for st in d.status for kv in st.values))
 
 
 def test_invalid_parameters_are_refused(node_factory):

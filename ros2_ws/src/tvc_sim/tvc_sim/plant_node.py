@@ -31,6 +31,7 @@ from std_msgs.msg import Header
 from tvc_interfaces.msg import GroundTruth, ValveCommand
 
 from tvc_model.sensor_scaling import SensorScaling
+from tvc_runtime import checked_input
 from tvc_runtime import hardware_messages as hw
 from tvc_runtime.message_auth import MessageVerifier
 from tvc_runtime.parameters import declare_platform_spec
@@ -98,7 +99,7 @@ class PlantNode(Node):
         self._pub_truth = self.create_publisher(GroundTruth, 'sim/ground_truth', RELIABLE_STREAM)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
         self._pub_clock = self.create_publisher(Clock, '/clock', RELIABLE_STREAM) if self.mode == 'lockstep' else None
-        self.create_subscription(ValveCommand, 'valves/command', self._on_command, RELIABLE)
+        _, self._commands = checked_input.subscribe(self, ValveCommand, 'valves/command', self._on_command, RELIABLE)
         self._timeout_timer = None
         if self.mode == 'lockstep':
             self._start_timer = self.create_timer(0.05, self._try_start)
@@ -243,11 +244,13 @@ class PlantNode(Node):
         """Publish the run's counters and compute times on /diagnostics (about 1 Hz, and once at the end)."""
         st = DiagnosticStatus(name=f'{self.get_name()}: plant simulator', hardware_id='tvc_sim')
         s = self.run.stats
-        trouble = s['missed'] or s['rejected']
+        malformed = self._commands.malformed
+        trouble = s['missed'] or s['rejected'] or malformed
         st.level = DiagnosticStatus.WARN if trouble else DiagnosticStatus.OK
-        st.message = f'{s["missed"]} missed, {s["rejected"]} rejected commands' if trouble else 'running'
+        st.message = f'{s["missed"]} missed, {s["rejected"]} rejected commands, {malformed} malformed' \
+            if trouble else 'running'
         values = {'mode': self.mode, 'joint': self.joint, **self.run.diagnostic_values(),
-                  'finished': self.finished}
+                  'malformed_commands': malformed, 'finished': self.finished}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         seals = self.run.seals.report()
         st_seals = DiagnosticStatus(name=f'{self.get_name()}: actuator seals', hardware_id='tvc_sim',

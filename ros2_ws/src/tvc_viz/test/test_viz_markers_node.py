@@ -128,7 +128,7 @@ def test_real_time_draws_the_sets_come_draw_delay_after_the_first_in_their_order
     pub_gt.publish(b'\x00\x01\x00\x00' + b'\xff' * 20)
     pub_gt.publish(serialize_message(stamp(GroundTruth(), 3)))
     assert spin_until(executor, lambda: len(got) == 3, timeout=10.0)
-    assert node.counts['rejected_malformed'] == 1
+    assert node.malformed == 1
     assert got[2].markers[0].header.stamp == stamp(GroundTruth(), 3).header.stamp
 
 

@@ -22,7 +22,7 @@ higher with the markers drawing on arrival than without the markers; drawn
 later, 1.0 ms of it is gone).  The inputs are subscribed raw, so that their
 arrival costs no deserialisation either.
 Messages with a non-finite attitude, and bytes that are not a message of the
-topic's type (a writer may publish any), are counted and dropped.  The array is
+topic's type (:mod:`tvc_runtime.checked_input`), are counted and dropped.  The array is
 built once (:class:`tvc_viz.marker_array.RigMarkerArray`) and serialised into a
 :class:`tvc_runtime.cdr_template.CdrTemplate`: each set writes only the
 numbers and texts of the moving markers into the CDR bytes, which are
@@ -46,13 +46,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from visualization_msgs.msg import MarkerArray
 
 from tvc_interfaces.msg import ActuatorState, Attitude, AttitudeSetpoint, GroundTruth
 from tvc_model.params import load_platform
 from tvc_model.rotations import matrix_from_quaternion
+from tvc_runtime.checked_input import CheckedDecoder
 from tvc_runtime.parameters import declare_spec
 from tvc_runtime.qos import RELIABLE_STREAM
 from tvc_runtime.runner import run
@@ -104,7 +104,7 @@ class RigMarkersNode(Node):
         self._last: bytes | None = None       # the last array published, serialised
         self._last_ns: int | None = None
         self._period_ns = round(platform.daq.period * 1e9)
-        self.counts = {'published': 0, 'rejected_non_finite': 0, 'rejected_malformed': 0, 'skipped_sets': 0}
+        self.counts = {'published': 0, 'rejected_non_finite': 0, 'skipped_sets': 0}
         self._reported: dict[str, int] = {}
         self._pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, RELIABLE_STREAM)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -113,9 +113,12 @@ class RigMarkersNode(Node):
         else:
             inputs = [('attitude', Attitude, self._on_attitude, RELIABLE_INPUT),
                       ('actuators/state', ActuatorState, lambda m: self._add('actuators', m), SENSOR_INPUT)]
-        self._pending: collections.deque = collections.deque()   # (handler, type, CDR bytes) to draw
+        self._pending: collections.deque = collections.deque()   # (handler, decoder, CDR bytes) to draw
+        self._decoders = []
         for topic, mtype, handler, qos in inputs:
-            self.create_subscription(mtype, topic, functools.partial(self._on_input, handler, mtype), qos,
+            decoder = CheckedDecoder(self, mtype, topic)
+            self._decoders.append(decoder)
+            self.create_subscription(mtype, topic, functools.partial(self._on_input, handler, decoder), qos,
                                      raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._draw_timer = self.create_timer(v['draw_delay'], self._draw_pending, autostart=False, clock=steady) \
@@ -134,12 +137,17 @@ class RigMarkersNode(Node):
         return None
 
     # ------------------------------------------------------------------ inputs
-    def _on_input(self, handler, mtype, data: bytes) -> None:
+    @property
+    def malformed(self) -> int:
+        """Inputs that were no message of their topic's type (counted and dropped)."""
+        return sum(d.malformed for d in self._decoders)
+
+    def _on_input(self, handler, decoder: CheckedDecoder, data: bytes) -> None:
         """One input's CDR bytes: handled now (no ``draw_delay``) or queued for the draw timer."""
         if self._draw_timer is None:
-            self._handle(handler, mtype, data)
+            self._handle(handler, decoder, data)
             return
-        self._pending.append((handler, mtype, data))
+        self._pending.append((handler, decoder, data))
         if self._draw_timer.is_canceled():
             self._draw_timer.reset()
 
@@ -149,16 +157,11 @@ class RigMarkersNode(Node):
         while self._pending:
             self._handle(*self._pending.popleft())
 
-    def _handle(self, handler, mtype, data: bytes) -> None:
-        """Deserialise one input for its handler; bytes that are no such message are counted and dropped."""
-        try:
-            msg = deserialize_message(data, mtype)
-        except RuntimeError as exc:       # rclpy's RMWError: not a CDR message of the type (any writer may send)
-            self.counts['rejected_malformed'] += 1
-            self.get_logger().warn(f'dropped {len(data)} bytes that are no {mtype.__name__}: {exc}',
-                                   throttle_duration_sec=1.0)
-            return
-        handler(msg)
+    @staticmethod
+    def _handle(handler, decoder: CheckedDecoder, data: bytes) -> None:
+        msg = decoder(data)
+        if msg is not None:
+            handler(msg)
 
     def _on_truth(self, msg: GroundTruth) -> None:
         rv = msg.rotation_vector
@@ -240,7 +243,7 @@ class RigMarkersNode(Node):
     def _publish_diagnostics(self) -> None:
         """Counts since start; WARN when inputs were rejected or sets drawn incomplete or skipped in the last period."""
         self._take_setpoints()       # a stream of setpoints without sets is not kept in the reader
-        counts = {**self.counts, **self._join.counts}
+        counts = {**self.counts, 'rejected_malformed': self.malformed, **self._join.counts}
         new = {k: counts[k] - self._reported.get(k, 0)
                for k in ('rejected_non_finite', 'rejected_malformed', 'incomplete', 'skipped_sets')}
         self._reported = counts
