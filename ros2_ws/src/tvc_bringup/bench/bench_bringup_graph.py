@@ -13,7 +13,9 @@ thread CPU time).  A lock-step step's critical path is four hops, plant ->
 estimator -> controller -> planner -> plant (the trajectory publishes each
 setpoint a period ahead, the rig markers are off the loop).  As processes, the
 compute on it is the callback of each of those nodes that answers its input
-(``*_lockstep_critical_compute``, the sum of their CPU p50); composed, one
+(``*_lockstep_critical_compute``, the sum of their CPU p50; the plant's callback
+deserialises its command itself, :mod:`tvc_runtime.checked_input`, where the
+executor does it for the other three, about 0.03 ms); composed, one
 thread runs every callback of every node in it, so it is all of them
 (``*_lockstep_all_compute``, CPU per step).  The floor is ``4 x hop p50`` plus
 that compute, and ``*_lockstep_floor_ratio`` the measured step time over it.
