@@ -13,6 +13,8 @@ that stamp comes, or with the valves to null after ``command_timeout`` wall s.
 Real time (``mode: realtime``): a 1/period timer on the node clock, a watchdog
 after ``watchdog_periods`` periods without a valid command.  Timers and
 callbacks each advance the state machine by one step: the executor never blocks.
+Bytes on ``valves/command`` that are no ValveCommand are counted
+(``malformed_commands``) and dropped (:mod:`tvc_runtime.checked_input`).
 ``/diagnostics`` (about 1 Hz): the run's counters and compute time per step;
 and a second status, the seal monitor (:mod:`tvc_sim.seal_monitor`): ERROR
 once a chamber has gone above the actuators' 30 bar seal limit, with each
