@@ -44,6 +44,7 @@ import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 from tvc_bags.reader import BagReader
@@ -107,24 +108,26 @@ def build_nodes(ctx: Context) -> dict:
     }
 
 
-#: The topics the nodes under test publish on each step (``--reader process`` reads them)
-OUTPUTS = {'/estimator/attitude': 'Attitude', '/estimator/imu/data': 'Imu',
-           '/estimator_mahony/attitude': 'Attitude', '/estimator_mahony/imu/data': 'Imu',
-           '/encoders/attitude': 'Attitude', '/controller/valves/demand': 'ValveDemand',
-           '/planner/valves/command': 'ValveCommand'}
+def outputs(nodes: dict) -> list[tuple[str, type, QoSProfile]]:
+    """(topic, type, QoS) of what the nodes under test publish, each in its own namespace.
+
+    ``/diagnostics``, ``/rosout`` and ``/parameter_events`` are left out: the graph's nodes
+    publish them too, not on each step.
+    """
+    return [(pub.topic_name, pub.msg_type, pub.qos_profile) for ns, node in nodes.items()
+            for pub in node.publishers if pub.topic_name.startswith(f'/{ns}/')]
+
 
 READER = '''
-import sys, rclpy
+import importlib, sys, rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import Imu
-from tvc_interfaces.msg import Attitude, ValveCommand, ValveDemand
-from tvc_runtime.qos import RELIABLE_STREAM
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 rclpy.init(domain_id=int(sys.argv[1]))
 node = rclpy.create_node('bench_reader')
-for topic, kind in zip(sys.argv[2::2], sys.argv[3::2]):
-    node.create_subscription(globals()[kind], topic, lambda msg: None,
-                             qos_profile_sensor_data if kind == 'Imu' else RELIABLE_STREAM, raw=True)
+for topic, kind, reliability in zip(*[iter(sys.argv[2:])] * 3):
+    module, name = kind.split(':')
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy[reliability])
+    node.create_subscription(getattr(importlib.import_module(module), name), topic, lambda msg: None, qos, raw=True)
 print('ready', flush=True)
 try:
     rclpy.spin(node)
@@ -134,14 +137,16 @@ except (KeyboardInterrupt, ExternalShutdownException):
 
 
 def start_reader(domain_id: int, nodes: dict) -> subprocess.Popen:
-    """A process reading :data:`OUTPUTS`, once every node under test has matched it."""
-    args = [a for item in OUTPUTS.items() for a in item]
+    """A process reading every topic of :func:`outputs` as its publisher sends it, once all have matched."""
+    topics = outputs(nodes)
+    args = [a for topic, mtype, qos in topics
+            for a in (topic, f'{mtype.__module__}:{mtype.__name__}', qos.reliability.name)]
     reader = subprocess.Popen([sys.executable, '-c', READER, str(domain_id), *args], stdout=subprocess.PIPE, text=True)
     if reader.stdout.readline().strip() != 'ready':
         raise SystemExit('the reader process did not start')
     publishers = {p.topic_name: p for node in nodes.values() for p in node.publishers}
     deadline = time.monotonic() + 30.0
-    while any(publishers[t].get_subscription_count() < 1 for t in OUTPUTS):
+    while any(publishers[t].get_subscription_count() < 1 for t, _, _ in topics):
         if time.monotonic() > deadline:
             reader.terminate()
             raise SystemExit('the reader process did not match every published topic within 30 s')
